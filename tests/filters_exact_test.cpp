@@ -157,3 +157,43 @@ TEST_CASE_TEMPLATE(
   CHECK(((filter.x() - reference.x()).cwiseQuotient(sigma).cwiseAbs().array() < 0.05).all());
   CHECK(near(filter.P(), reference.P(), 0, 0.05));
 }
+
+// ---------------------------------------------------------------------------------------------
+// A model's joint linearize(x, dt) replaces f, F and Q in the EKFs.
+
+namespace {
+
+// Its linearize doubles Q against its own Q(): a filter that called Q() would give the exact
+// filter with Qd, one that calls linearize the exact filter with 2 Qd, so the test tells which.
+struct jointly_linearized : linear_process<2> {
+  kf::transition<2> linearize(const state& x, double) const { return {A * x, A, 2.0 * Qd}; }
+};
+
+template <class Filter>
+void check_uses_joint_linearization() {
+  jointly_linearized model;
+  model.A = kf::matrix<2, 2>{{1.0, 0.1}, {0.0, 1.0}};
+  model.Qd = kf::matrix<2, 2>{{0.01, 0.002}, {0.002, 0.04}};
+  static_assert(kf::has_joint_linearization<jointly_linearized>);
+  Filter filter{model, kf::vector<2>{0.0, 1.0}, kf::matrix<2, 2>::Identity()};
+  linear_process<2> doubled{model.A, 2.0 * model.Qd};
+  linear_measurement<2, 1> fix{kf::matrix<1, 2>{{1.0, 0.0}}, kf::matrix<1, 1>{{0.25}}};
+  kf::testing::exact_kalman_filter<2, 1> exact{kf::vector<2>{0.0, 1.0},
+                                               kf::matrix<2, 2>::Identity()};
+  for (int k = 1; k <= 20; ++k) {
+    REQUIRE(filter.predict(0.1));
+    exact.predict(doubled);
+    const kf::vector<1> z{0.1 * k + 0.05 * std::sin(k)};
+    REQUIRE(filter.update(fix, z));
+    exact.update(fix, z);
+  }
+  CHECK(near(filter.x(), exact.x, 0, exact_kf_rel_tol));
+  CHECK(near(filter.P(), exact.P, 0, exact_kf_rel_tol));
+}
+
+}  // namespace
+
+TEST_CASE("ekf and sr_ekf call a model's joint linearize instead of its f, F and Q") {
+  SUBCASE("ekf") { check_uses_joint_linearization<kf::ekf<jointly_linearized>>(); }
+  SUBCASE("sr_ekf") { check_uses_joint_linearization<kf::sr_ekf<jointly_linearized>>(); }
+}

@@ -33,6 +33,7 @@
 #include "support/eigen_doctest.hpp"
 
 using namespace hydrofoil;
+using kf::testing::bitwise_equal;
 using kf::testing::near;
 using ix = error_model::index;
 
@@ -714,6 +715,44 @@ TEST_CASE("the AD Jacobian of f is the coupled F: the roll coupling appears by i
       CHECK(inside > 5 * tol);  // ... in the roll-coupling terms, which a turn makes large
       CHECK(near(to_literal.cwiseAbs().maxCoeff(), coupling.cwiseAbs().maxCoeff(), 0.0, 0.1));
     }
+  }
+}
+
+TEST_CASE("ins_model_analytic's F, Q and joint linearize are the error model's, written out") {
+  // F_from writes out S (I + F_c dt) S of error_model::F (coupled) and Q_from writes out
+  // G Qc Gᵀ dt of error_model::G: the same numbers in another order, so they agree to rounding
+  // (1e-14 relative to the largest entry: a few hundred ulp of sums of ~10 terms). linearize is
+  // bit-identical to f, F and Q called one by one (the same code from the same block start).
+  constexpr double rounding = 1e-14;
+  const double dt = dt_imu;
+  ins_model_analytic model;
+  error_model e;
+  for (const double t : {200.0, 330.0, 600.0}) {
+    truth_generator truth{scenario::fast()};
+    sensors instruments{sensor_table::article(), 3};
+    while (truth.k() < std::lround(t / dt_imu)) truth.advance();
+    ins_model::state x = total_state(truth.sample());
+    x[ins_model::dK_acc] = 0.3 * deg;  // offsets and biases away from 0: every f_ij is exercised
+    x[ins_model::dth_acc] = -0.2 * deg;
+    x.tail<4>() << 1e-4, 0.02, -0.03, 0.01;
+    imu_block block;
+    block.previous = instruments.measure(truth.sample());
+    truth.advance();
+    block.push(instruments.measure(truth.sample()));
+    const linearization_point p = model.point(x, block.previous);
+    const error_model::matrix F_expected =
+        error_model::matrix::Identity() + signs() * e.F(p) * dt * signs();
+    const error_model::noise_matrix G = e.G(p);
+    const error_model::matrix Q_expected = G * e.Qc() * G.transpose() * dt;
+    const error_model::matrix F = model.F(x, block, dt);
+    const error_model::matrix Q = model.Q(x, block, dt);
+    CAPTURE(t);
+    CHECK(near(F, F_expected, rounding * F_expected.cwiseAbs().maxCoeff(), 0.0));
+    CHECK(near(Q, Q_expected, rounding * Q_expected.cwiseAbs().maxCoeff(), 0.0));
+    const kf::transition<ins_model::size> joint = model.linearize(x, block, dt);
+    CHECK(bitwise_equal(joint.x, model.f(x, block, dt)));
+    CHECK(bitwise_equal(joint.F, F));
+    CHECK(bitwise_equal(joint.Q, Q));
   }
 }
 

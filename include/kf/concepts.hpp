@@ -110,6 +110,20 @@ concept has_transition_jacobian = declares_state<M> &&
         { m.F(x, u, dt) } -> fixed_shape_of<state_dim<M>, state_dim<M>, scalar_of<state_of<M>>>;
       }));
 
+/// `kf::transition<N> linearize(const state& x, double dt) const` (or `linearize(x, u, dt)`):
+/// f(x), F and Q of one step together, for models whose three share work. Optional: the EKFs
+/// call it instead of f, F and Q; it must return exactly what they return.
+template <class M>
+concept has_joint_linearization = declares_state<M> &&
+    ((!declares_input<M> &&
+      requires(const M& m, const state_of<M>& x, scalar_of<state_of<M>> dt) {
+        { m.linearize(x, dt) } -> std::same_as<transition<state_dim<M>, scalar_of<state_of<M>>>>;
+      }) ||
+     (declares_input<M> &&
+      requires(const M& m, const state_of<M>& x, const input_of<M>& u, scalar_of<state_of<M>> dt) {
+        { m.linearize(x, u, dt) } -> std::same_as<transition<state_dim<M>, scalar_of<state_of<M>>>>;
+      }));
+
 /// The process model's `f` is a template over the scalar, so its Jacobian comes by forward-mode
 /// automatic differentiation: `template <class T> kf::vector<N, T> f(const kf::vector<N, T>&,
 /// double)`.

@@ -29,6 +29,21 @@ concept dual_operand = std::is_arithmetic_v<A>;
 #define KF_DUAL_INLINE inline
 #endif
 
+/// sin and cos of one angle. Models take both of most angles (a rotation matrix, its derivative),
+/// and a compiler may not merge two calls of std::sin on the same argument (it may set errno), so
+/// kf::sin_cos computes each once: for doubles and floats, and for duals (one sin and one cos of
+/// the value for both derivatives).
+template <class T>
+struct sin_cos_pair {
+  T sin;
+  T cos;
+};
+
+template <class T>
+requires std::is_floating_point_v<T> sin_cos_pair<T> sin_cos(T a) {
+  return {std::sin(a), std::cos(a)};
+}
+
 /// A forward-mode dual number x = v + Σᵢ gᵢ εᵢ with εᵢ εⱼ = 0: `value()` carries v and `gradient()`
 /// the N directional derivatives g. Arithmetic and the math functions below propagate g by the
 /// chain rule, so f(x) evaluated on duals seeded with gᵢ = eᵢ gives f and its Jacobian at once.
@@ -221,6 +236,11 @@ class dual {
   KF_DUAL_INLINE friend dual cos(const dual& x) {
     using std::cos, std::sin;
     return chain(cos(x.value_), -sin(x.value_), x);
+  }
+  KF_DUAL_INLINE friend sin_cos_pair<dual> sin_cos(const dual& x) {
+    using std::cos, std::sin;
+    const Scalar s = sin(x.value_), c = cos(x.value_);
+    return {chain(s, c, x), chain(c, -s, x)};
   }
   KF_DUAL_INLINE friend dual tan(const dual& x) {  // tan' = 1 + tan²
     using std::tan;

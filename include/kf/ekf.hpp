@@ -11,6 +11,7 @@
 #include "kf/detail/checks.hpp"
 #include "kf/detail/innovation.hpp"
 #include "kf/detail/model_access.hpp"
+#include "kf/detail/products.hpp"
 #include "kf/detail/requirements.hpp"
 #include "kf/options.hpp"
 #include "kf/result.hpp"
@@ -50,7 +51,7 @@ class ekf {
         P_(P0),
         options_(detail::validated(options, "kf::ekf")),
         gate_(options_.gate_probability) {
-    if (!x0.allFinite()) throw std::invalid_argument("kf::ekf: x0 is not finite");
+    if (!detail::finite(x0)) throw std::invalid_argument("kf::ekf: x0 is not finite");
     if (!detail::is_spd(P0))
       throw std::invalid_argument("kf::ekf: P0 is not symmetric positive definite");
   }
@@ -78,13 +79,13 @@ class ekf {
                   "kf::ukf needs neither, and kf::with_numeric_jacobians<Model> adds H");
     constexpr int M = dim<detail::safe_measurement<Measurement>>;
     update_result<M, scalar> result;
-    if (!z.allFinite()) {
+    if (!detail::finite(z)) {
       result.status = status::non_finite_input;
       return result;
     }
     const auto [zhat, H] = detail::linearize_h(model, x_);
     const matrix<M, M, scalar> R = model.R(x_);
-    if (!zhat.allFinite() || !H.allFinite() || !R.allFinite()) {
+    if (!detail::finite(zhat) || !detail::finite(H) || !detail::finite(R)) {
       result.status = status::non_finite_model;
       return result;
     }
@@ -93,7 +94,7 @@ class ekf {
       return result;
     }
     result.innovation = detail::residual(model, z, zhat);
-    const matrix<N, M, scalar> PHt = P_ * H.transpose();
+    const matrix<N, M, scalar> PHt = detail::product(P_, matrix<N, M, scalar>(H.transpose()));
     result.innovation_covariance = H * PHt + R;
     const detail::factored_innovation<M, scalar> S(result.innovation_covariance,
                                                    options_.min_innovation_rcond);
@@ -125,17 +126,18 @@ class ekf {
         const vector<N, scalar> k = PHi / s;
         dx += k * (result.innovation[i] - Hi.dot(dx));
         const covariance IKH = covariance::Identity() - k * Hi;
-        P = IKH * P * IKH.transpose() + (R(i, i) * k) * k.transpose();
+        P = detail::sandwich(IKH, P);
+        P.noalias() += (R(i, i) * k) * k.transpose();
       }
     } else {
       const matrix<N, M, scalar> K = S.solve(PHt.transpose()).transpose();
       dx = K * result.innovation;
-      const covariance IKH = covariance::Identity() - K * H;
-      P = IKH * P_ * IKH.transpose() + K * R * K.transpose();
+      const covariance IKH = covariance::Identity() - detail::product(K, H);
+      P = detail::sandwich(IKH, P_) + detail::sandwich(K, R);
     }
     detail::symmetrize(P);
     const state x = detail::boxplus(model_, x_, dx);
-    if (!x.allFinite() || !P.allFinite()) {
+    if (!detail::finite(x) || !detail::finite(P)) {
       result.status = status::non_finite_model;
       return result;
     }
@@ -157,13 +159,13 @@ class ekf {
  private:
   predict_result propagate(const input& u, scalar dt) {
     if (!detail::valid_dt(dt) || !detail::all_finite(u)) return {status::non_finite_input};
-    const auto [fx, F] = detail::linearize_f(model_, x_, u, dt);
-    const covariance Q = detail::call_Q(model_, x_, u, dt);
-    if (!fx.allFinite() || !F.allFinite() || !Q.allFinite()) return {status::non_finite_model};
+    const auto [fx, F, Q] = detail::linearize_step(model_, x_, u, dt);
+    if (!detail::finite(fx) || !detail::finite(F) || !detail::finite(Q))
+      return {status::non_finite_model};
     if (!detail::plausible_covariance(Q)) return {status::not_positive_definite};
-    covariance P = F * P_ * F.transpose() + Q;
+    covariance P = detail::sandwich(F, P_) + Q;
     detail::symmetrize(P);
-    if (!P.allFinite()) return {status::non_finite_model};
+    if (!detail::finite(P)) return {status::non_finite_model};
     x_ = fx;
     P_ = P;
     return {};

@@ -12,6 +12,7 @@
 #include "kf/detail/checks.hpp"
 #include "kf/detail/innovation.hpp"
 #include "kf/detail/model_access.hpp"
+#include "kf/detail/products.hpp"
 #include "kf/detail/requirements.hpp"
 #include "kf/detail/square_root.hpp"
 #include "kf/options.hpp"
@@ -51,7 +52,7 @@ class sr_ekf {
         x_(x0),
         options_(detail::validated(options, "kf::sr_ekf")),
         gate_(options_.gate_probability) {
-    if (!x0.allFinite()) throw std::invalid_argument("kf::sr_ekf: x0 is not finite");
+    if (!detail::finite(x0)) throw std::invalid_argument("kf::sr_ekf: x0 is not finite");
     const auto S0 = detail::cholesky_factor(P0);
     if (!S0) throw std::invalid_argument("kf::sr_ekf: P0 is not symmetric positive definite");
     S_ = *S0;
@@ -77,13 +78,13 @@ class sr_ekf {
                   "kf::sr_ukf needs neither, and kf::with_numeric_jacobians<Model> adds H");
     constexpr int M = dim<detail::safe_measurement<Measurement>>;
     update_result<M, scalar> result;
-    if (!z.allFinite()) {
+    if (!detail::finite(z)) {
       result.status = status::non_finite_input;
       return result;
     }
     const auto [zhat, H] = detail::linearize_h(model, x_);
     const matrix<M, M, scalar> R = model.R(x_);
-    if (!zhat.allFinite() || !H.allFinite() || !R.allFinite()) {
+    if (!detail::finite(zhat) || !detail::finite(H) || !detail::finite(R)) {
       result.status = status::non_finite_model;
       return result;
     }
@@ -125,7 +126,7 @@ class sr_ekf {
       S = post.S;
     }
     const state x = detail::boxplus(model_, x_, dx);
-    if (!x.allFinite() || !S.allFinite()) {
+    if (!detail::finite(x) || !detail::finite(S)) {
       result.status = status::non_finite_model;
       return result;
     }
@@ -168,7 +169,7 @@ class sr_ekf {
   template <int M>
   bool innovation_usable(const matrix<M, M, scalar>& sqrt_Sy,
                          update_result<M, scalar>& result) const {
-    if (!sqrt_Sy.allFinite()) {
+    if (!detail::finite(sqrt_Sy)) {
       result.status = status::non_finite_model;
       return false;
     }
@@ -188,16 +189,16 @@ class sr_ekf {
 
   predict_result propagate(const input& u, scalar dt) {
     if (!detail::valid_dt(dt) || !detail::all_finite(u)) return {status::non_finite_input};
-    const auto [fx, F] = detail::linearize_f(model_, x_, u, dt);
-    const covariance Q = detail::call_Q(model_, x_, u, dt);
-    if (!fx.allFinite() || !F.allFinite() || !Q.allFinite()) return {status::non_finite_model};
+    const auto [fx, F, Q] = detail::linearize_step(model_, x_, u, dt);
+    if (!detail::finite(fx) || !detail::finite(F) || !detail::finite(Q))
+      return {status::non_finite_model};
     const auto sqrt_Q = detail::psd_square_root(Q);
     if (!sqrt_Q) return {status::not_positive_definite};
     matrix<2 * N, N, scalar> pre;
-    pre.template topRows<N>() = (F * S_).transpose();
+    pre.template topRows<N>() = detail::product(F, S_).transpose();
     pre.template bottomRows<N>() = sqrt_Q->transpose();
     const covariance S = detail::lower_triangularize(pre);
-    if (!S.allFinite()) return {status::non_finite_model};
+    if (!detail::finite(S)) return {status::non_finite_model};
     x_ = fx;
     S_ = S;
     return {};

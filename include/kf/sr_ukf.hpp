@@ -14,6 +14,7 @@
 #include "kf/detail/cholesky_update.hpp"
 #include "kf/detail/innovation.hpp"
 #include "kf/detail/model_access.hpp"
+#include "kf/detail/products.hpp"
 #include "kf/detail/requirements.hpp"
 #include "kf/detail/square_root.hpp"
 #include "kf/options.hpp"
@@ -95,7 +96,7 @@ class sr_ukf {
             "centre point (their square roots enter the QR)");
       sqrt_Wc_[i] = std::sqrt(w_.Wc[i]);
     }
-    if (!x0.allFinite()) throw std::invalid_argument("kf::sr_ukf: x0 is not finite");
+    if (!detail::finite(x0)) throw std::invalid_argument("kf::sr_ukf: x0 is not finite");
     const auto S0 = detail::cholesky_factor(P0);
     if (!S0) throw std::invalid_argument("kf::sr_ukf: P0 is not symmetric positive definite");
     S_ = *S0;
@@ -120,7 +121,7 @@ class sr_ukf {
     constexpr int M = dim<detail::safe_measurement<Measurement>>;
     using meas = vector<M, scalar>;
     update_result<M, scalar> result;
-    if (!z.allFinite()) {
+    if (!detail::finite(z)) {
       result.status = status::non_finite_input;
       return result;
     }
@@ -128,7 +129,7 @@ class sr_ukf {
     matrix<M, points, scalar> Z;
     for (int i = 0; i < points; ++i) Z.col(i) = model.h(state(chi.col(i)));
     const matrix<M, M, scalar> R = model.R(x_);
-    if (!Z.allFinite() || !R.allFinite()) {
+    if (!detail::finite(Z) || !detail::finite(R)) {
       result.status = status::non_finite_model;
       return result;
     }
@@ -151,7 +152,7 @@ class sr_ukf {
       result.status = status::downdate_failed;
       return result;
     }
-    if (!Syy.allFinite()) {
+    if (!detail::finite(Syy)) {
       result.status = status::non_finite_model;
       return result;
     }
@@ -185,7 +186,7 @@ class sr_ukf {
 
     // K = Pxz Syy⁻ᵀ Syy⁻¹ by two triangular solves; U = K Syy = Pxz Syy⁻ᵀ is the first of them,
     // and K y = U (Syy⁻¹ y), so neither the downdate form nor the state correction needs K.
-    const matrix<N, M, scalar> Pxz = dX * w_.Wc.asDiagonal() * dZ.transpose();
+    const matrix<N, M, scalar> Pxz = detail::weighted_cross(dX, w_.Wc, dZ);
     const matrix<M, N, scalar> Ut = Syy_lower.solve(Pxz.transpose());
     const state dx = Ut.transpose() * w;
 
@@ -208,7 +209,7 @@ class sr_ukf {
       }
     }
     const state x = detail::boxplus(model_, x_, dx);
-    if (!x.allFinite() || !S.allFinite()) {
+    if (!detail::finite(x) || !detail::finite(S)) {
       result.status = status::non_finite_model;
       return result;
     }
@@ -280,14 +281,14 @@ class sr_ukf {
     matrix<N, points, scalar> X;
     for (int i = 0; i < points; ++i) X.col(i) = detail::call_f(model_, state(chi.col(i)), u, dt);
     const covariance Q = detail::call_Q(model_, x_, u, dt);
-    if (!X.allFinite() || !Q.allFinite()) return {status::non_finite_model};
+    if (!detail::finite(X) || !detail::finite(Q)) return {status::non_finite_model};
     const auto sqrt_Q = detail::psd_square_root(Q);
     if (!sqrt_Q) return {status::not_positive_definite};
     const state x = detail::weighted_mean(w_.Wm, X, state_plus(), state_minus());
     const matrix<N, points, scalar> dX = detail::deviations(X, x, state_minus());
     covariance S = triangularize(dX, *sqrt_Q);
     if (!center_update(S, state(dX.col(0)))) return {status::downdate_failed};
-    if (!x.allFinite() || !S.allFinite()) return {status::non_finite_model};
+    if (!detail::finite(x) || !detail::finite(S)) return {status::non_finite_model};
     if (!(S.diagonal().array() > scalar(0)).all()) return {status::factorization_failed};
     x_ = x;
     S_ = S;

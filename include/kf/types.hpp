@@ -17,6 +17,16 @@ using vector = Eigen::Matrix<Scalar, N, 1>;
 template <int Rows, int Cols, class Scalar = double>
 using matrix = Eigen::Matrix<Scalar, Rows, Cols>;
 
+/// One linearised step of a process model: the propagated state f(x), its Jacobian F and the
+/// process noise Q. A model may return all three from one `linearize` member when they share
+/// work (an INS: the attitude's sines and cosines); the filters then call it instead of f, F, Q.
+template <int N, class Scalar = double>
+struct transition {
+  vector<N, Scalar> x;
+  matrix<N, N, Scalar> F;
+  matrix<N, N, Scalar> Q;
+};
+
 /// The input type of a process model that declares none: `predict(dt)` then takes no input.
 struct no_input {};
 

@@ -12,6 +12,7 @@
 #include "kf/detail/checks.hpp"
 #include "kf/detail/innovation.hpp"
 #include "kf/detail/model_access.hpp"
+#include "kf/detail/products.hpp"
 #include "kf/detail/requirements.hpp"
 #include "kf/detail/square_root.hpp"
 #include "kf/options.hpp"
@@ -71,7 +72,7 @@ class ukf {
         w_(scheme_.template weights<N, scalar>()),
         x_(x0),
         P_(P0) {
-    if (!x0.allFinite()) throw std::invalid_argument("kf::ukf: x0 is not finite");
+    if (!detail::finite(x0)) throw std::invalid_argument("kf::ukf: x0 is not finite");
     const auto L = detail::cholesky_factor(P0);
     if (!L) throw std::invalid_argument("kf::ukf: P0 is not symmetric positive definite");
     L_ = *L;
@@ -96,7 +97,7 @@ class ukf {
     constexpr int M = dim<detail::safe_measurement<Measurement>>;
     using meas = vector<M, scalar>;
     update_result<M, scalar> result;
-    if (!z.allFinite()) {
+    if (!detail::finite(z)) {
       result.status = status::non_finite_input;
       return result;
     }
@@ -104,7 +105,7 @@ class ukf {
     matrix<M, points, scalar> Z;
     for (int i = 0; i < points; ++i) Z.col(i) = model.h(state(chi.col(i)));
     const matrix<M, M, scalar> R = model.R(x_);
-    if (!Z.allFinite() || !R.allFinite()) {
+    if (!detail::finite(Z) || !detail::finite(R)) {
       result.status = status::non_finite_model;
       return result;
     }
@@ -135,12 +136,12 @@ class ukf {
       return result;
     }
 
-    const matrix<N, M, scalar> Pxz = dX * w_.Wc.asDiagonal() * dZ.transpose();
+    const matrix<N, M, scalar> Pxz = detail::weighted_cross(dX, w_.Wc, dZ);
     const matrix<N, M, scalar> K = S.solve(Pxz.transpose()).transpose();
     covariance P = P_ - K * result.innovation_covariance * K.transpose();
     detail::symmetrize(P);
     const state x = detail::boxplus(model_, x_, state(K * result.innovation));
-    if (!x.allFinite() || !P.allFinite()) {
+    if (!detail::finite(x) || !detail::finite(P)) {
       result.status = status::non_finite_model;
       return result;
     }
@@ -183,13 +184,13 @@ class ukf {
     matrix<N, points, scalar> X;
     for (int i = 0; i < points; ++i) X.col(i) = detail::call_f(model_, state(chi.col(i)), u, dt);
     const covariance Q = detail::call_Q(model_, x_, u, dt);
-    if (!X.allFinite() || !Q.allFinite()) return {status::non_finite_model};
+    if (!detail::finite(X) || !detail::finite(Q)) return {status::non_finite_model};
     if (!detail::plausible_covariance(Q)) return {status::not_positive_definite};
     const state x = detail::weighted_mean(w_.Wm, X, state_plus(), state_minus());
     const matrix<N, points, scalar> dX = detail::deviations(X, x, state_minus());
-    covariance P = dX * w_.Wc.asDiagonal() * dX.transpose() + Q;
+    covariance P = detail::weighted_outer(dX, w_.Wc) + Q;
     detail::symmetrize(P);
-    if (!x.allFinite() || !P.allFinite()) return {status::non_finite_model};
+    if (!detail::finite(x) || !detail::finite(P)) return {status::non_finite_model};
     const auto L = detail::cholesky_factor(P);
     if (!L) return {status::factorization_failed};
     x_ = x;

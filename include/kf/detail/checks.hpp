@@ -12,12 +12,22 @@
 
 namespace kf::detail {
 
+/// Every entry of a matrix finite, as one vectorised sum: x·0 is 0 for a finite x and NaN for
+/// ±inf or NaN, so the sum of x·0 is 0 exactly when every x is finite. Eigen's allFinite()
+/// compares x − x with itself coefficient by coefficient and, at 13×13, cost a quarter of an EKF
+/// predict (three matrices per step).
+template <class Derived>
+bool finite(const Eigen::MatrixBase<Derived>& A) {
+  using scalar = typename Derived::Scalar;
+  return (A.array() * scalar(0)).sum() == scalar(0);
+}
+
 /// Every entry finite. Inputs that are neither Eigen types nor numbers (a user's own struct) are
 /// the model's business and count as finite.
 template <class T>
 bool all_finite(const T& v) {
   if constexpr (std::is_base_of_v<Eigen::EigenBase<T>, T>) {
-    return v.allFinite();
+    return finite(v);
   } else if constexpr (std::is_arithmetic_v<T>) {
     return std::isfinite(v);
   } else {
@@ -43,25 +53,29 @@ void symmetrize(Eigen::MatrixBase<Derived>& A) {
 }
 
 /// Symmetric to a relative tolerance, and with a non-negative diagonal: a cheap necessary test of
-/// a covariance (Q may be only semi-definite) that costs O(n²).
+/// a covariance (Q may be only semi-definite) that costs O(n²). |A_ij − A_ji| ≤ tol·√(A_ii A_jj)
+/// is tested squared, without square roots, so that it vectorises (it runs in every predict).
 template <class Derived>
 bool plausible_covariance(const Eigen::MatrixBase<Derived>& A) {
   using scalar = typename Derived::Scalar;
   const scalar tol = scalar(64) * std::numeric_limits<scalar>::epsilon();
+  const scalar tol2 = tol * tol;
+  bool ok = true;  // accumulated without early exits, so that the loop vectorises
   for (Eigen::Index j = 0; j < A.cols(); ++j) {
-    if (!(A(j, j) >= 0)) return false;
+    const scalar Ajj = A(j, j);
+    ok &= Ajj >= scalar(0);  // also false for a NaN
     for (Eigen::Index i = j + 1; i < A.rows(); ++i) {
-      const scalar scale = std::sqrt(A(i, i) * A(j, j));
-      if (!(std::abs(A(i, j) - A(j, i)) <= tol * scale)) return false;
+      const scalar d = A(i, j) - A(j, i);
+      ok &= d * d <= tol2 * (A(i, i) * Ajj);
     }
   }
-  return true;
+  return ok;
 }
 
 /// Symmetric positive definite: symmetric to a relative tolerance and a successful Cholesky.
 template <class Scalar, int N>
 bool is_spd(const matrix<N, N, Scalar>& A) {
-  if (!A.allFinite() || !plausible_covariance(A)) return false;
+  if (!finite(A) || !plausible_covariance(A)) return false;
   matrix<N, N, Scalar> L = A;
   return cholesky_in_place(L);
 }

@@ -7,7 +7,9 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstddef>
 #include <limits>
 
 #include "kf/types.hpp"
@@ -84,26 +86,36 @@ bool psd_cholesky(const matrix<N, N, Scalar>& A, matrix<N, N, Scalar>& L) {
 /// Given a pre-array A (Rows ≥ Cols), the lower-triangular T (Cols × Cols) with T Tᵀ = Aᵀ A and a
 /// non-negative diagonal: the transposed R factor of the Householder QR of A (Golub & Van Loan,
 /// Matrix Computations, Algorithm 5.2.1), the orthogonal transformation Q never formed.
-template <class Scalar, int Rows, int Cols>
-matrix<Cols, Cols, Scalar> householder_lower_factor(matrix<Rows, Cols, Scalar> A) {
-  static_assert(Rows >= Cols, "kf::detail::householder_lower_factor needs at least as many rows");
+template <class Scalar, int InputRows, int Cols>
+matrix<Cols, Cols, Scalar> householder_lower_factor(const matrix<InputRows, Cols, Scalar>& input) {
+  static_assert(InputRows >= Cols,
+                "kf::detail::householder_lower_factor needs at least as many rows");
+  // The rows are padded with zeros to a multiple of the SIMD width (zero rows leave Aᵀ A and so
+  // T unchanged), and each reflector v is held as a full column with zeros above row j: every dot
+  // product and update then runs over whole aligned columns (Eigen picks 2-wide packets for a
+  // 26-row column, full-width ones for 32), and the zeros leave the rows above j, the R factor
+  // built so far, untouched.
+  constexpr int width = Eigen::internal::packet_traits<Scalar>::size;
+  constexpr int Rows = (InputRows + width - 1) / width * width;
+  matrix<Rows, Cols, Scalar> A;
+  A.template topRows<InputRows>() = input;
+  if constexpr (Rows > InputRows) A.template bottomRows<Rows - InputRows>().setZero();
+  vector<Rows, Scalar> v;
   for (int j = 0; j < Cols; ++j) {
+    v.setZero();
+    v.tail(Rows - j) = A.col(j).tail(Rows - j);
     // Scale the column to avoid overflow and underflow in the norm.
-    Scalar scale = 0;
-    for (int i = j; i < Rows; ++i) scale = std::max(scale, std::abs(A(i, j)));
+    const Scalar scale = v.cwiseAbs().maxCoeff();
     if (scale == Scalar(0)) continue;
-    Scalar norm2 = 0;
-    for (int i = j; i < Rows; ++i) norm2 += (A(i, j) / scale) * (A(i, j) / scale);
-    const Scalar norm = scale * std::sqrt(norm2);
-    const Scalar alpha = A(j, j) > Scalar(0) ? -norm : norm;  // v₀ = a₀ − α without cancellation
-    A(j, j) -= alpha;                                         // column j now holds v
-    const Scalar vtv = norm * (norm + std::abs(A(j, j) + alpha));  // vᵀv = 2‖a‖(‖a‖ + |a₀|)
-    for (int k = j + 1; k < Cols; ++k) {
-      Scalar s = 0;
-      for (int i = j; i < Rows; ++i) s += A(i, j) * A(i, k);
-      const Scalar f = s / vtv;
-      for (int i = j; i < Rows; ++i) A(i, k) -= f * A(i, j);
-    }
+    const Scalar norm = scale * (v / scale).norm();
+    const Scalar alpha = v[j] > Scalar(0) ? -norm : norm;  // v₀ = a₀ − α without cancellation
+    v[j] -= alpha;
+    const Scalar vtv = norm * (norm + std::abs(v[j] + alpha));  // vᵀv = 2‖a‖(‖a‖ + |a₀|)
+    // A ← (I − v vᵀ/vᵀv) A on the columns right of j: first every dot product (independent of
+    // each other, so they overlap), then every update.
+    std::array<Scalar, Cols> w{};
+    for (int k = j + 1; k < Cols; ++k) w[static_cast<std::size_t>(k)] = v.dot(A.col(k)) / vtv;
+    for (int k = j + 1; k < Cols; ++k) A.col(k) -= w[static_cast<std::size_t>(k)] * v;
     A(j, j) = alpha;
   }
   matrix<Cols, Cols, Scalar> T = matrix<Cols, Cols, Scalar>::Zero();

@@ -6,6 +6,7 @@
 
 #include <cmath>
 
+#include "kf/detail/checks.hpp"
 #include "kf/types.hpp"
 
 namespace kf::detail {
@@ -39,7 +40,7 @@ bool cholesky_update(matrix<N, N, Scalar>& L, vector<N, Scalar> v, Scalar sigma)
       v[i] = c * v[i] - s * W(i, k);
     }
   }
-  if (!W.allFinite()) return false;
+  if (!finite(W)) return false;
   L = W;
   return true;
 }

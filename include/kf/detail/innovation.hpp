@@ -9,6 +9,7 @@
 #include <limits>
 
 #include "kf/chi_square.hpp"
+#include "kf/detail/checks.hpp"
 #include "kf/detail/cholesky.hpp"
 #include "kf/options.hpp"
 #include "kf/result.hpp"
@@ -23,7 +24,7 @@ class factored_innovation {
   /// costs nothing once L is known (it is exact for diagonal S and tight for the nearly
   /// dependent measurements that break the conventional update).
   factored_innovation(const matrix<M, M, Scalar>& S, double min_rcond) {
-    if (!S.allFinite()) {
+    if (!finite(S)) {
       status_ = status::non_finite_model;
       return;
     }

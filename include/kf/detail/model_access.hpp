@@ -60,6 +60,25 @@ linearized_transition<Process> linearize_f(const Process& m, const state_of<Proc
   }
 }
 
+/// f(x), F and Q of one step: the model's joint `linearize` when it has one, otherwise f and F
+/// by linearize_f and Q by call_Q.
+template <class Process>
+transition<state_dim<Process>, scalar_of<state_of<Process>>> linearize_step(
+    const Process& m, const state_of<Process>& x, const input_of<Process>& u,
+    scalar_of<state_of<Process>> dt) {
+  if constexpr (has_joint_linearization<Process>) {
+    if constexpr (declares_input<Process>) {
+      return m.linearize(x, u, dt);
+    } else {
+      (void)u;
+      return m.linearize(x, dt);
+    }
+  } else {
+    auto [fx, F] = linearize_f(m, x, u, dt);
+    return {fx, F, call_Q(m, x, u, dt)};
+  }
+}
+
 /// h(x) and its Jacobian H.
 template <class Measurement>
 struct linearized_observation {

@@ -16,7 +16,7 @@ namespace kf::detail {
 /// fine); nullopt when A is not symmetric PSD within rounding.
 template <class Scalar, int N>
 std::optional<matrix<N, N, Scalar>> psd_square_root(const matrix<N, N, Scalar>& A) {
-  if (!A.allFinite() || !plausible_covariance(A)) return std::nullopt;
+  if (!finite(A) || !plausible_covariance(A)) return std::nullopt;
   matrix<N, N, Scalar> L;
   if (A.isDiagonal(Scalar(0))) {
     L = A.diagonal().cwiseSqrt().asDiagonal();
@@ -29,7 +29,7 @@ std::optional<matrix<N, N, Scalar>> psd_square_root(const matrix<N, N, Scalar>& 
 /// The lower Cholesky factor of a symmetric positive definite A; nullopt if A is not SPD.
 template <class Scalar, int N>
 std::optional<matrix<N, N, Scalar>> cholesky_factor(const matrix<N, N, Scalar>& A) {
-  if (!A.allFinite() || !plausible_covariance(A)) return std::nullopt;
+  if (!finite(A) || !plausible_covariance(A)) return std::nullopt;
   matrix<N, N, Scalar> L = A;
   if (!cholesky_in_place(L)) return std::nullopt;
   return L;

@@ -1,0 +1,108 @@
+// SPDX-License-Identifier: MIT
+// The small dense products of a filter step (F P Fᵀ, the Joseph form, the sigma-point sums),
+// written so that odd fixed sizes run at vector speed. Eigen sends a 13×13 product through its
+// general GEMM kernel, whose packing and edge handling cost more than the arithmetic at this size,
+// and its coefficient-wise "lazy" product does not vectorise when the row count is not a multiple
+// of the SIMD width. Padding the rows to that width with zeros and taking the lazy product makes
+// every column one or two full vector operations: on the 13-state hydrofoil, F P Fᵀ is 2.6× faster
+// with AVX-512 and 1.7× with SSE2 than Eigen's own (benchmarks/products_bench.cpp decides these
+// thresholds; docs/benchmarks.md has the figures). The results are the same sums in a different
+// order: equal to Eigen's to rounding.
+#pragma once
+
+#include <Eigen/Core>
+#include <type_traits>
+
+#include "kf/types.hpp"
+
+namespace kf::detail {
+
+/// How a product with R result rows is best evaluated for this scalar and SIMD width.
+enum class product_kernel { eigen, lazy, padded };
+
+template <class Scalar, int R, int K>
+constexpr product_kernel choose_kernel() {
+  if constexpr (!std::is_floating_point_v<Scalar>) {
+    return product_kernel::eigen;
+  } else {
+    constexpr int width = Eigen::internal::packet_traits<Scalar>::size;
+    constexpr int padded = (R + width - 1) / width * width;
+    // Large or already aligned sizes: Eigen's blocked GEMM is at its best there.
+    if (R > 24 || K > 32 || (R % width == 0 && R >= 8)) return product_kernel::eigen;
+    // Padding more than doubles the work (2 rows in 8-wide vectors): plain coefficient sums.
+    if (padded > 2 * R) return product_kernel::lazy;
+    return product_kernel::padded;
+  }
+}
+
+/// The rows of A padded with zeros to the SIMD width.
+template <class Scalar, int R, int C>
+auto padded_rows(const matrix<R, C, Scalar>& A) {
+  constexpr int width = Eigen::internal::packet_traits<Scalar>::size;
+  constexpr int padded = (R + width - 1) / width * width;
+  Eigen::Matrix<Scalar, padded, C> Ap;
+  Ap.template topRows<R>() = A;
+  if constexpr (padded > R) Ap.template bottomRows<padded - R>().setZero();
+  return Ap;
+}
+
+/// A B, R × K times K × C.
+template <class Scalar, int R, int K, int C>
+matrix<R, C, Scalar> product(const matrix<R, K, Scalar>& A, const matrix<K, C, Scalar>& B) {
+  constexpr product_kernel kernel = choose_kernel<Scalar, R, K>();
+  if constexpr (kernel == product_kernel::eigen) {
+    return A * B;
+  } else if constexpr (kernel == product_kernel::lazy) {
+    return A.lazyProduct(B);
+  } else {
+    const auto AB = padded_rows(A).lazyProduct(B).eval();
+    return AB.template topRows<R>();
+  }
+}
+
+/// A B Aᵀ, for A R × C and B C × C (the covariance propagation F P Fᵀ, the Joseph form).
+template <class Scalar, int R, int C>
+matrix<R, R, Scalar> sandwich(const matrix<R, C, Scalar>& A, const matrix<C, C, Scalar>& B) {
+  constexpr product_kernel kernel = choose_kernel<Scalar, R, C>();
+  if constexpr (kernel == product_kernel::eigen) {
+    return A * B * A.transpose();
+  } else if constexpr (kernel == product_kernel::lazy) {
+    const matrix<R, C, Scalar> AB = A.lazyProduct(B);
+    return AB.lazyProduct(A.transpose());
+  } else {
+    const auto AB = padded_rows(A).lazyProduct(B).eval();
+    const auto ABAt = AB.lazyProduct(A.transpose()).eval();
+    return ABAt.template topRows<R>();
+  }
+}
+
+/// A diag(w) Aᵀ = Σ_i w_i a_i a_iᵀ over the columns a_i of A (the sigma-point covariance sums).
+template <class Scalar, int R, int C>
+matrix<R, R, Scalar> weighted_outer(const matrix<R, C, Scalar>& A, const vector<C, Scalar>& w) {
+  constexpr product_kernel kernel = choose_kernel<Scalar, R, C>();
+  if constexpr (kernel == product_kernel::padded) {
+    auto Aw = padded_rows(A);
+    Aw = Aw * w.asDiagonal();
+    const auto AwAt = Aw.lazyProduct(A.transpose()).eval();
+    return AwAt.template topRows<R>();
+  } else {
+    return A * w.asDiagonal() * A.transpose();
+  }
+}
+
+/// A diag(w) Bᵀ = Σ_i w_i a_i b_iᵀ (the sigma-point cross-covariance).
+template <class Scalar, int R, int S, int C>
+matrix<R, S, Scalar> weighted_cross(const matrix<R, C, Scalar>& A, const vector<C, Scalar>& w,
+                                    const matrix<S, C, Scalar>& B) {
+  constexpr product_kernel kernel = choose_kernel<Scalar, R, C>();
+  if constexpr (kernel == product_kernel::padded) {
+    auto Aw = padded_rows(A);
+    Aw = Aw * w.asDiagonal();
+    const auto AwBt = Aw.lazyProduct(B.transpose()).eval();
+    return AwBt.template topRows<R>();
+  } else {
+    return A * w.asDiagonal() * B.transpose();
+  }
+}
+
+}  // namespace kf::detail
