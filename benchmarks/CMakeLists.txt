@@ -2,11 +2,18 @@
 # it is not timed. Speed is measured by ./scripts/bench, never by a test.
 find_package(benchmark REQUIRED)
 
+# The hydrofoil benchmarks run the example's model (examples/hydrofoil), so they exist with it.
 file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cpp)
 foreach(source ${bench_sources})
   get_filename_component(name ${source} NAME_WE)
+  if(name MATCHES "^(hydrofoil|scenario)_bench$" AND NOT TARGET kf_hydrofoil)
+    continue()
+  endif()
   add_executable(${name} ${source})
   target_link_libraries(${name} PRIVATE kf::kf kf_warnings benchmark::benchmark benchmark::benchmark_main)
+  if(name MATCHES "^(hydrofoil|scenario)_bench$")
+    target_link_libraries(${name} PRIVATE kf_hydrofoil)
+  endif()
   if(KF_BUILD_TESTS)
     add_test(NAME benchmark_smoke.${name}
              COMMAND ${name} --benchmark_min_time=0.0001 --benchmark_filter=.)
