@@ -18,16 +18,32 @@ endfunction()
 # One executable per area: <area>_test.cpp. Each is a translation unit of Eigen templates, costly
 # to compile on two cores, so areas are few and each instantiates what it tests.
 file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
-list(REMOVE_ITEM test_sources ${CMAKE_CURRENT_SOURCE_DIR}/hydrofoil_test.cpp)
+list(REMOVE_ITEM test_sources ${CMAKE_CURRENT_SOURCE_DIR}/hydrofoil_test.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/soak_test.cpp)
 foreach(source ${test_sources})
   get_filename_component(name ${source} NAME_WE)
   kf_add_test(${name} ${source})
 endforeach()
 
+# kf/consistency.hpp needs Boost.Math's headers; kf::kf itself does not depend on Boost, so only
+# the test of the analysis tools finds and links it.
+if(TARGET analysis_test)
+  find_package(Boost 1.74 REQUIRED)
+  target_link_libraries(analysis_test PRIVATE Boost::headers)
+endif()
+
 # The hydrofoil model's tests need its headers (examples/hydrofoil), so they exist with the examples.
 if(TARGET kf_hydrofoil AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/hydrofoil_test.cpp)
   kf_add_test(hydrofoil_test hydrofoil_test.cpp)
   target_link_libraries(hydrofoil_test PRIVATE kf_hydrofoil)
+endif()
+
+# The soak (docs/soak.md): hours of hydrofoil cruise per filter, in double and in float. Labelled
+# `soak`, not `unit`; 2 h of cruise by default (KF_SOAK_HOURS; scripts/soak runs 24 h).
+if(TARGET kf_hydrofoil AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/soak_test.cpp)
+  add_executable(soak_test soak_test.cpp)
+  target_link_libraries(soak_test PRIVATE kf_test_main kf_hydrofoil)
+  doctest_discover_tests(soak_test TEST_PREFIX "soak_test: " PROPERTIES LABELS soak TIMEOUT 900)
 endif()
 
 add_subdirectory(compile_fail)

@@ -1,7 +1,9 @@
 // SPDX-License-Identifier: MIT
 // kf: header-only Kalman filters on Eigen. This umbrella header brings in everything public:
-// the four filters (ekf, ukf, sr_ekf, sr_ukf), the model concepts, automatic and numeric
-// Jacobians, noise discretisation and the chi-square helpers. See docs/ for how to use them.
+// the four filters (ekf, ukf, sr_ekf, sr_ukf), their smoothers (RTS, unscented RTS, fixed-lag),
+// the model concepts, automatic and numeric Jacobians, noise discretisation, the chi-square
+// helpers, the Monte Carlo runner, observability and the error budget. See docs/ for how to use
+// them. Not kf/consistency.hpp, which needs Boost.Math (docs/analysis.md): include it yourself.
 #pragma once
 
 #include "kf/autodiff.hpp"
@@ -10,10 +12,16 @@
 #include "kf/discretize.hpp"
 #include "kf/dual.hpp"
 #include "kf/ekf.hpp"
+#include "kf/error_budget.hpp"
+#include "kf/fixed_lag_smoother.hpp"
+#include "kf/forward_pass.hpp"
+#include "kf/monte_carlo.hpp"
 #include "kf/numeric_jacobian.hpp"
+#include "kf/observability.hpp"
 #include "kf/options.hpp"
 #include "kf/random.hpp"
 #include "kf/result.hpp"
+#include "kf/rts_smoother.hpp"
 #include "kf/sigma_points.hpp"
 #include "kf/sr_ekf.hpp"
 #include "kf/sr_ukf.hpp"
