@@ -6,6 +6,13 @@ option(KF_BUILD_TESTS "Build kf's tests" ${PROJECT_IS_TOP_LEVEL})
 option(KF_BUILD_EXAMPLES "Build kf's examples (the hydrofoil app among them)" ${PROJECT_IS_TOP_LEVEL})
 option(KF_BUILD_BENCHMARKS "Build kf's benchmarks" ${PROJECT_IS_TOP_LEVEL})
 option(KF_INSTALL "Generate kf's install rules" ${PROJECT_IS_TOP_LEVEL})
+option(KF_BUILD_FUZZERS "Build kf's libFuzzer targets (clang only; docs/fuzzing.md)" OFF)
+
+if(KF_BUILD_FUZZERS AND NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  message(FATAL_ERROR "KF_BUILD_FUZZERS needs clang++ (libFuzzer is part of clang), not "
+                      "${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER}: configure with "
+                      "-DCMAKE_CXX_COMPILER=clang++, or use `cmake --preset fuzz` or ./scripts/fuzz")
+endif()
 
 # A parent project may already provide Eigen (for instance through its own find_package).
 if(NOT TARGET Eigen3::Eigen)
@@ -36,7 +43,7 @@ if(KF_INSTALL)
   install(FILES ${PROJECT_BINARY_DIR}/kf.pc DESTINATION ${CMAKE_INSTALL_DATADIR}/pkgconfig)
 endif()
 
-if(KF_BUILD_TESTS OR KF_BUILD_EXAMPLES OR KF_BUILD_BENCHMARKS)
+if(KF_BUILD_TESTS OR KF_BUILD_EXAMPLES OR KF_BUILD_BENCHMARKS OR KF_BUILD_FUZZERS)
   # Warnings for kf's own programs only: never on the exported target, so users choose theirs.
   add_library(kf_warnings INTERFACE)
   target_compile_options(kf_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Werror)
@@ -53,4 +60,7 @@ if(KF_BUILD_TESTS)
 endif()
 if(KF_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
+endif()
+if(KF_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
 endif()
