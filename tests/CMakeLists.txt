@@ -38,11 +38,14 @@ if(TARGET kf_hydrofoil AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/hydrofoil_test.cpp
   target_link_libraries(hydrofoil_test PRIVATE kf_hydrofoil)
 endif()
 
-# The soak (docs/soak.md): hours of hydrofoil cruise per filter, in double and in float. Labelled
-# `soak`, not `unit`; 2 h of cruise by default (KF_SOAK_HOURS; scripts/soak runs 24 h).
+# The soak (docs/soak.md): hours of hydrofoil cruise per filter, in double and in float, labelled
+# `soak` (not `unit`). KF_SOAK_HOURS sets the length (scripts/soak runs 24 h); the default is 2 h
+# in optimised builds and 0.1 h in the others (ASan -O1 runs the filters ~15 times slower).
 if(TARGET kf_hydrofoil AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/soak_test.cpp)
   add_executable(soak_test soak_test.cpp)
   target_link_libraries(soak_test PRIVATE kf_test_main kf_hydrofoil)
+  target_compile_definitions(
+    soak_test PRIVATE KF_SOAK_DEFAULT_HOURS=$<IF:$<CONFIG:Release,RelWithDebInfo,MinSizeRel>,2,0.1>)
   doctest_discover_tests(soak_test TEST_PREFIX "soak_test: " PROPERTIES LABELS soak TIMEOUT 900)
 endif()
 

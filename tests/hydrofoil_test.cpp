@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "hydrofoil/article_filter.hpp"
+#include "hydrofoil/budget.hpp"
 #include "hydrofoil/constants.hpp"
 #include "hydrofoil/earth.hpp"
 #include "hydrofoil/error_model.hpp"
@@ -852,4 +853,42 @@ TEST_CASE("kf::ekf, ukf, sr_ekf and sr_ukf on ins_model agree with the article's
     CHECK(fraction_within(c, height_error, height_sigma) >= bounded_fraction);
     CHECK(c.back().var_ratio[ix::bwz] < 0.05);  // the gyro bias is observed as in the article
   }
+}
+
+TEST_CASE("the hydrofoil error budget sums to the covariance along the truth, the article's own") {
+  // FAST to the end of cruise along the truth. The budget's sources sum to its total (the
+  // recursions are linear in the sources: rounding only, 1e-12), each output's shares sum to 1,
+  // and its total is the article filter's P along the truth: the same F, G, Van Loan and gains,
+  // the 5-component update done as three sequential ones with diagonal R (equal in exact
+  // arithmetic; 1e-9 relative allows the different rounding over 1080 updates).
+  constexpr double sum_tol = 1e-12;
+  constexpr double filter_rel_tol = 1e-9;
+  run_options o;
+  o.linearize_on = run_options::linearization::truth;
+  o.t_end = cruise_end;
+  const budget_result b = error_budget_along_truth(o);
+  CHECK(b.t == doctest::Approx(cruise_end).epsilon(1e-12));
+  CHECK(b.sum_vs_total < sum_tol);
+  REQUIRE(b.outputs.size() == 3);
+  for (const budget_output& out : b.outputs) {
+    double shares = 0;
+    for (const auto& s : out.sources) {
+      CHECK(s.variance >= -sum_tol * out.sigma * out.sigma);
+      shares += s.share;
+    }
+    CAPTURE(out.name);
+    CHECK(std::abs(shares - 1.0) < 1e-9);
+  }
+  const run_result r = simulate(o);
+  const epoch& last = r.epochs.back();
+  REQUIRE(last.t == doctest::Approx(cruise_end).epsilon(1e-12));
+  CHECK(near(b.outputs[0].sigma * deg, last.trim_sigma, 0.0, filter_rel_tol));
+  CHECK(near(b.outputs[1].sigma, last.height_sigma, 0.0, filter_rel_tol));
+  CHECK(near(b.outputs[2].sigma * deg, last.aoa_sigma, 0.0, filter_rel_tol));
+  // What sets the height error: the pseudo-measurement h = 0 (its sigma_hm) is the largest
+  // source, as the closed form √2 q^¼ (σ_hm² · 1 s)^⅜ of docs/hydrofoil.md says.
+  const auto& height = b.outputs[1].sources;
+  const auto largest = std::max_element(
+      height.begin(), height.end(), [](const auto& a, const auto& c) { return a.share < c.share; });
+  CHECK(largest->source == "height pseudo-measurement");
 }

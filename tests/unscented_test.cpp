@@ -502,20 +502,31 @@ TEST_CASE("sr_ukf on Dyer–McReynolds: the Joseph form stays exact to 1e-6 down
 }
 
 TEST_CASE("sr_ukf: a failing downdate reports downdate_failed and leaves x and S bitwise alone") {
-  // δ = 1e-8 under the downdate form: the posterior variance along (1, 1, 1) is ~δ², below ε of
-  // the prior's, so removing K Syy column by column needs √(L_kk² − v_k²) of a difference lost to
-  // rounding.
-  kf::sr_ukf filter{linear_process<3>{}, kf::vector<3>{0.1, 0.2, 0.3}, kf::matrix<3, 3>::Identity(),
-                    kf::filter_options{}, kf::sr_update_form::downdate};
-  const kf::vector<3> x_before = filter.x();
-  const kf::matrix<3, 3> S_before = filter.sqrt_P();
-  const dyer_measurement m{1e-8};
-  const auto result = filter.update(m, kf::vector<2>{0.6, 0.6});
-  CHECK(result.status == kf::status::downdate_failed);
-  CHECK(bitwise_equal(filter.x(), x_before));
-  CHECK(bitwise_equal(filter.sqrt_P(), S_before));
-  // The innovation part of the result was filled before the failure.
-  CHECK(std::isfinite(result.nis));
+  // Dyer–McReynolds under the downdate form, δ from 1e-8 down (the information guard off, so that
+  // the downdate is what decides): the posterior variance along (1, 1, 1) is ~δ², below ε of the
+  // prior's, so removing K Syy column by column needs √(L_kk² − v_k²) of a difference lost to
+  // rounding. Where exactly it first fails moves with the rounding of the factors (1e-8 or
+  // 1e-9); that it fails in this range, and what it then leaves behind, does not.
+  bool failed = false;
+  for (const double delta : {1e-8, 1e-9, 1e-10, 1e-11, 1e-12}) {
+    kf::sr_ukf filter{linear_process<3>{}, kf::vector<3>{0.1, 0.2, 0.3},
+                      kf::matrix<3, 3>::Identity(), kf::filter_options{.min_innovation_rcond = 0.0},
+                      kf::sr_update_form::downdate};
+    const kf::vector<3> x_before = filter.x();
+    const kf::matrix<3, 3> S_before = filter.sqrt_P();
+    const dyer_measurement m{delta};
+    const auto result = filter.update(m, kf::vector<2>{0.6, 0.6});
+    if (result) continue;
+    CAPTURE(delta);
+    CHECK(result.status == kf::status::downdate_failed);
+    CHECK(bitwise_equal(filter.x(), x_before));
+    CHECK(bitwise_equal(filter.sqrt_P(), S_before));
+    // The innovation part of the result was filled before the failure.
+    CHECK(std::isfinite(result.nis));
+    failed = true;
+    break;
+  }
+  CHECK(failed);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -15,13 +15,20 @@ target_link_libraries(kf-hydrofoil PRIVATE kf_hydrofoil kf_warnings CLI11::CLI11
 
 if(KF_BUILD_TESTS)
   # The app's command line: every bad input exits 2 with one message and writes nothing; a short
-  # Monte Carlo writes the Part C keys, and its result does not depend on the thread count.
+  # Monte Carlo writes the Part C keys, and its result does not depend on the thread count; the
+  # same Monte Carlo (and a sweep) split into shards and merged writes the single run's files;
+  # GNSS outages and a position jump: the filters coast and recover, the NIS gate rejects the
+  # jump, and summary.json counts the updates.
   find_package(Python3 COMPONENTS Interpreter REQUIRED)
   set(app_test ${CMAKE_CURRENT_SOURCE_DIR}/app_test.py)
   add_test(NAME hydrofoil.app_errors COMMAND Python3::Interpreter ${app_test} errors
                                              $<TARGET_FILE:kf-hydrofoil>)
   add_test(NAME hydrofoil.app_end_to_end COMMAND Python3::Interpreter ${app_test} e2e
                                                  $<TARGET_FILE:kf-hydrofoil>)
-  set_tests_properties(hydrofoil.app_errors hydrofoil.app_end_to_end PROPERTIES LABELS example
-                                                                                 TIMEOUT 600)
+  add_test(NAME hydrofoil.app_shards COMMAND Python3::Interpreter ${app_test} shards
+                                             $<TARGET_FILE:kf-hydrofoil>)
+  add_test(NAME hydrofoil.app_faults COMMAND Python3::Interpreter ${app_test} faults
+                                             $<TARGET_FILE:kf-hydrofoil>)
+  set_tests_properties(hydrofoil.app_errors hydrofoil.app_end_to_end hydrofoil.app_shards
+                       hydrofoil.app_faults PROPERTIES LABELS example TIMEOUT 600)
 endif()

@@ -1,7 +1,9 @@
 // SPDX-License-Identifier: MIT
 // The command line of kf-hydrofoil (CLI11): which scenario, which filters, how many Monte Carlo
-// runs, the sensitivity switches (speed log, F variant, sigma_hm, sensor reading) and the output
-// folder. Every bad input becomes one usage_error with one clear sentence; main exits 2 on it.
+// runs, the sensitivity switches (speed log, F variant, sigma_hm, sensor reading), the GNSS faults
+// and the NIS gate, the shard of a campaign split over machines and the output folder; or
+// `merge SHARD_DIR...`, which combines the shards. Every bad input becomes one usage_error with
+// one clear sentence; main exits 2 on it.
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -17,9 +19,12 @@
 #include <string>
 #include <system_error>
 #include <thread>
+#include <variant>
 #include <vector>
 
+#include "hydrofoil/constants.hpp"
 #include "hydrofoil/error_model.hpp"
+#include "hydrofoil/faults.hpp"
 #include "hydrofoil/scenario.hpp"
 #include "hydrofoil/sensor_table.hpp"
 
@@ -81,11 +86,36 @@ inline std::string name(sensor_table::reading r) {
   return r == sensor_table::reading::A ? "A" : "B";
 }
 
+/// "START:DURATION" of --gnss-outage, in seconds as given.
+inline std::string name(const gnss_outage& o) {
+  return shortest(o.window.start) + ":" + shortest(o.window.duration);
+}
+
+/// "START:DURATION:METERS" of --gnss-jump.
+inline std::string name(const gnss_jump& j) {
+  return shortest(j.window.start) + ":" + shortest(j.window.duration) + ":" + shortest(j.north_m);
+}
+
+/// The largest position jump --gnss-jump accepts, either way [m].
+inline constexpr double max_jump_m = 100000.0;
+
 /// The speeds of the constant-speed sweep (spec B§3), m/s.
 inline constexpr double sweep_speeds[] = {0.2, 0.5, 1, 1.5, 2, 3, 5, 7, 10, 14, 18};
 
 /// Highest constant speed accepted by --scenario const:U (the FAST cruise is 18 m/s).
 inline constexpr double max_constant_speed = 30.0;
+
+/// One slice of a campaign split over machines: job j of the Monte Carlo (jobs numbered case by
+/// case, run by run) belongs to shard j mod count. 0 <= index < count.
+struct shard_spec {
+  int index = 0;
+  int count = 1;
+};
+
+/// "i/n" as given on the command line.
+inline std::string name(const shard_spec& s) {
+  return std::to_string(s.index) + "/" + std::to_string(s.count);
+}
 
 /// Everything the command line decides.
 struct app_options {
@@ -98,9 +128,135 @@ struct app_options {
   error_model::variant F_variant = error_model::variant::coupled;
   double sigma_hm = 0.2;
   sensor_table::reading reading = sensor_table::reading::A;
+  gnss_faults faults;           ///< --gnss-outage, --gnss-jump (in the order given)
+  double gate_probability = 0;  ///< --gate: the NIS gate of every update (0: off)
   unsigned threads = 1;
+  bool budget = false;              ///< --budget: also write budget.json (budget.hpp)
+  std::optional<shard_spec> shard;  ///< only this slice of the runs (--shard i/n)
   std::filesystem::path out = "out";
 };
+
+/// `kf-hydrofoil merge SHARD_DIR... --out DIR`: the shard folders of one campaign.
+struct merge_options {
+  std::vector<std::filesystem::path> shards;
+  std::filesystem::path out = "out";
+};
+
+/// What one invocation does: a run (the whole Monte Carlo or one shard of it), or a merge.
+using invocation = std::variant<app_options, merge_options>;
+
+/// The options that decide the numbers of a Monte Carlo, as a canonical command line (no
+/// --threads, --shard or --out, which do not): the shards of one campaign must agree on it, and
+/// merge parses it back to rebuild the cases.
+inline std::vector<std::string> canonical_args(const app_options& o) {
+  std::vector<std::string> a;
+  if (o.sweep) {
+    a.push_back("--sweep");
+  } else {
+    a.insert(a.end(), {"--scenario", name(o.trajectory)});
+    if (o.speed_log) a.push_back("--speed-log");
+  }
+  std::string filters;
+  for (filter_id f : o.filters) filters += (filters.empty() ? "" : ",") + name(f);
+  a.insert(a.end(), {"--filter", filters, "--runs", std::to_string(o.runs), "--seed",
+                     std::to_string(o.seed), "--F", name(o.F_variant), "--sigma-hm",
+                     shortest(o.sigma_hm), "--reading", name(o.reading)});
+  for (const gnss_outage& g : o.faults.outages) a.insert(a.end(), {"--gnss-outage", name(g)});
+  for (const gnss_jump& j : o.faults.jumps) a.insert(a.end(), {"--gnss-jump", name(j)});
+  if (o.gate_probability > 0) a.insert(a.end(), {"--gate", shortest(o.gate_probability)});
+  return a;
+}
+
+/// A decimal number that is the whole of `text` (no blanks, no '+'), finite; nothing otherwise.
+inline std::optional<double> parse_number(const std::string& text) {
+  double v = 0;
+  const char* b = text.data();
+  const char* e = b + text.size();
+  const auto [end, ec] = std::from_chars(b, e, v);
+  if (text.empty() || ec != std::errc{} || end != e || !std::isfinite(v)) return std::nullopt;
+  return v;
+}
+
+/// The numbers of "a:b:…" (exactly `count` of them); nothing when the text is not that.
+inline std::optional<std::vector<double>> parse_fields(const std::string& text, std::size_t count) {
+  std::vector<double> v;
+  std::size_t begin = 0;
+  for (;;) {
+    const std::size_t colon = text.find(':', begin);
+    const std::optional<double> x = parse_number(text.substr(begin, colon - begin));
+    if (!x) return std::nullopt;
+    v.push_back(*x);
+    if (colon == std::string::npos) break;
+    begin = colon + 1;
+  }
+  if (v.size() != count) return std::nullopt;
+  return v;
+}
+
+/// The window START:DURATION of a fault option: START in [0, T_end), DURATION > 0 (seconds).
+inline fault_window check_window(const std::string& option, const std::string& text, double start,
+                                 double duration) {
+  const std::string what = option + " " + text + ": ";
+  if (start < 0) throw usage_error(what + "START must be 0 s or later");
+  if (start >= T_end)
+    throw usage_error(what + "START must be before the end of the run (" + shortest(T_end) + " s)");
+  if (duration <= 0) throw usage_error(what + "DURATION must be positive");
+  return {start, duration};
+}
+
+/// "START:DURATION" (seconds): no GNSS fix at the epochs START <= t < START + DURATION.
+inline gnss_outage parse_outage(const std::string& text) {
+  const auto f = parse_fields(text, 2);
+  if (!f)
+    throw usage_error("--gnss-outage " + text +
+                      ": use START:DURATION, two numbers of seconds (e.g. 400:30)");
+  return {check_window("--gnss-outage", text, (*f)[0], (*f)[1])};
+}
+
+/// "START:DURATION:METERS": the position fixes of those epochs offset METERS to the north.
+inline gnss_jump parse_jump(const std::string& text) {
+  const auto f = parse_fields(text, 3);
+  if (!f)
+    throw usage_error("--gnss-jump " + text +
+                      ": use START:DURATION:METERS, seconds and metres north (e.g. 600:60:500)");
+  const double m = (*f)[2];
+  if (m == 0 || std::abs(m) > max_jump_m)
+    throw usage_error("--gnss-jump " + text + ": METERS must be non-zero and at most " +
+                      std::to_string(static_cast<int>(max_jump_m)) +
+                      " m either way (positive north)");
+  return {check_window("--gnss-jump", text, (*f)[0], (*f)[1]), m};
+}
+
+/// --gate P: a probability 0 < P < 1.
+inline double parse_gate(const std::string& text) {
+  const std::optional<double> p = parse_number(text);
+  if (!p || !(*p > 0 && *p < 1))
+    throw usage_error("--gate " + text +
+                      ": use a probability P with 0 < P < 1, e.g. 0.999 (leave --gate out for no "
+                      "gate)");
+  return *p;
+}
+
+/// "i/n" with decimal integers 0 <= i < n (0-based, as SLURM_ARRAY_TASK_ID of --array=0-(n-1)).
+inline shard_spec parse_shard(const std::string& text) {
+  const std::string hint = "--shard " + text +
+                           ": use i/n with whole numbers 0 <= i < n (0-based: the shards of a "
+                           "campaign are 0/n ... (n-1)/n)";
+  const std::size_t slash = text.find('/');
+  if (slash == std::string::npos) throw usage_error(hint);
+  auto number = [&](const std::string& digits) {
+    int v = -1;
+    const char* b = digits.data();
+    const char* e = b + digits.size();
+    const auto [end, ec] = std::from_chars(b, e, v);
+    if (digits.empty() || digits[0] == '+' || digits[0] == '-' || ec != std::errc{} || end != e)
+      throw usage_error(hint);
+    return v;
+  };
+  const shard_spec s{number(text.substr(0, slash)), number(text.substr(slash + 1))};
+  if (!(s.count >= 1 && s.index >= 0 && s.index < s.count)) throw usage_error(hint);
+  return s;
+}
 
 /// "fast", "slow" or "const:U" with 0 < U <= max_constant_speed.
 inline scenario parse_scenario(const std::string& text) {
@@ -124,12 +280,14 @@ inline scenario parse_scenario(const std::string& text) {
 
 /// Parses argv. Returns nothing when --help was asked (the help is printed on `out`); throws
 /// usage_error for anything it cannot accept.
-inline std::optional<app_options> parse_options(int argc, const char* const* argv,
-                                                std::ostream& out) {
+inline std::optional<invocation> parse_command_line(int argc, const char* const* argv,
+                                                    std::ostream& out) {
   CLI::App cli{
       "kf-hydrofoil: the 13-state AHRS/INS of a hydrofoil aided by GNSS (spec "
       "shared/spec/hydrofoil-ahrs.md), run by the article's filter or kf's EKF, UKF, SR-EKF, "
-      "SR-UKF; writes summary.json, 1 Hz CSV time series and sweep.json into --out.",
+      "SR-UKF; writes summary.json, 1 Hz CSV time series and sweep.json into --out. "
+      "With --shard i/n it runs one slice of the runs and writes shard.json; "
+      "'kf-hydrofoil merge' combines the shards.",
       "kf-hydrofoil"};
   std::string scenario_text = "fast", F_text = "coupled", reading_text = "A";
   std::vector<std::string> filter_texts{"article"};
@@ -137,7 +295,11 @@ inline std::optional<app_options> parse_options(int argc, const char* const* arg
   long long runs = 1;
   long long threads = 0;
   std::string seed_text = "1";
+  std::string shard_text;
+  std::vector<std::string> outage_texts, jump_texts;
+  std::string gate_text;
   app_options o;
+  merge_options m;
 
   auto* scenario_opt = cli.add_option("--scenario", scenario_text,
                                       "fast (take-off, 3 turns, landing), slow (0.5 m/s) or "
@@ -163,8 +325,41 @@ inline std::optional<app_options> parse_options(int argc, const char* const* arg
   cli.add_option("--reading", reading_text,
                  "sensor table reading: A (noise column = density) or B (per-sample sigma)")
       ->capture_default_str();
+  cli.add_option("--gnss-outage", outage_texts,
+                 "no GNSS fix at the epochs START <= t < START + DURATION (seconds); the height "
+                 "pseudo-measurement goes on alone; repeatable")
+      ->type_name("START:DURATION")
+      ->allow_extra_args(false);
+  cli.add_option("--gnss-jump", jump_texts,
+                 "the GNSS position fixes of the epochs START <= t < START + DURATION offset "
+                 "METERS to the north (negative: south); repeatable")
+      ->type_name("START:DURATION:METERS")
+      ->allow_extra_args(false);
+  cli.add_option("--gate", gate_text,
+                 "NIS gate of every update: reject it when its NIS exceeds the P-quantile of "
+                 "chi-square (0 < P < 1, e.g. 0.999); default: no gate")
+      ->type_name("P");
   cli.add_option("--threads", threads, "worker threads (0: all cores)")->capture_default_str();
+  auto* budget_opt = cli.add_flag(
+      "--budget", o.budget,
+      "also write budget.json: what sets the trim, height and AoA errors at the end of cruise "
+      "(P0 parts, noise blocks, sensors), by linear covariance analysis along the truth");
+  budget_opt->excludes("--sweep");
+  cli.add_option("--shard", shard_text,
+                 "i/n: run only the jobs j with j mod n == i (0 <= i < n) and write shard.json "
+                 "for 'kf-hydrofoil merge'");
   cli.add_option("--out", out_text, "output folder (created; files replaced atomically)")
+      ->capture_default_str();
+
+  std::vector<std::string> shard_texts;
+  std::string merge_out_text = "out";
+  CLI::App* merge = cli.add_subcommand(
+      "merge",
+      "combine the shard folders of one campaign (every i/n, each once) into the summary.json, "
+      "time series and sweep.json of the single-machine run");
+  merge->add_option("DIR", shard_texts,
+                    "the shard folders: the --out of every --shard i/n run of the campaign");
+  merge->add_option("--out", merge_out_text, "output folder (created; files replaced atomically)")
       ->capture_default_str();
 
   try {
@@ -174,6 +369,27 @@ inline std::optional<app_options> parse_options(int argc, const char* const* arg
     return std::nullopt;
   } catch (const CLI::ParseError& e) {
     throw usage_error(e.what());
+  }
+
+  if (merge->parsed()) {
+    for (const CLI::Option* opt : cli.get_options()) {
+      if (opt->count() == 0) continue;
+      if (opt->get_name() == "--out")
+        throw usage_error("merge: give --out after merge (kf-hydrofoil merge DIR... --out DIR)");
+      throw usage_error("merge takes the options of the shards from their shard.json: " +
+                        opt->get_name() + " cannot be given with merge");
+    }
+    if (shard_texts.empty())
+      throw usage_error(
+          "merge: no shard folders given (kf-hydrofoil merge DIR... --out DIR, one folder per "
+          "shard)");
+    for (const std::string& t : shard_texts) {
+      if (t.empty()) throw usage_error("merge: empty shard folder name");
+      m.shards.emplace_back(t);
+    }
+    if (merge_out_text.empty()) throw usage_error("merge --out: empty folder name");
+    m.out = merge_out_text;
+    return m;
   }
 
   if (!o.sweep) o.trajectory = parse_scenario(scenario_text);
@@ -232,9 +448,17 @@ inline std::optional<app_options> parse_options(int argc, const char* const* arg
   if (!(std::isfinite(o.sigma_hm) && o.sigma_hm > 0))
     throw usage_error("--sigma-hm must be a positive number of metres");
 
+  for (const std::string& t : outage_texts) o.faults.outages.push_back(parse_outage(t));
+  for (const std::string& t : jump_texts) o.faults.jumps.push_back(parse_jump(t));
+  if (cli.count("--gate") > 0) o.gate_probability = parse_gate(gate_text);
+
   if (threads < 0) throw usage_error("--threads must be positive");
   const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
   o.threads = threads == 0 ? cores : static_cast<unsigned>(std::min<long long>(threads, 1024));
+
+  if (cli.count("--shard") > 0) o.shard = parse_shard(shard_text);
+  if (o.budget && o.shard)
+    throw usage_error("--budget is written by a whole run or a merge's own run, not by a shard");
 
   if (out_text.empty()) throw usage_error("--out: empty folder name");
   o.out = out_text;

@@ -5,11 +5,21 @@
     app_test.py errors APP   every bad input: exit code 2, one line on stderr, nothing written
     app_test.py e2e APP      --runs 2 on FAST: summary.json has every key of spec Part C, the CSV
                              its 1 Hz rows, and the result does not depend on --threads
+    app_test.py shards APP   a Monte Carlo and a sweep as one run and as shards merged: the same
+                             files, byte for byte; every bad merge exits 2 and writes nothing
+    app_test.py faults APP   GNSS outages of 30 s and 120 s: the filters coast (sigma grows) and
+                             recover; a 500 m position jump: the NIS gate rejects every jumped fix
+                             and the estimate stays put, without the gate it is pulled off; the
+                             update counts of summary.json, also through shards; bad fault options
+                             exit 2
 """
 
 import csv
 import json
 import os
+import re
+import shutil
+import struct
 import subprocess
 import sys
 import tempfile
@@ -40,6 +50,19 @@ def run(app, args):
     return p.returncode, p.stdout, p.stderr
 
 
+def usage_errors(app, cases, out, created):
+    """Each (args, expected) with --out `out`: exit code 2, `expected` in the one line of stderr,
+    nothing on stdout, and the folder `created` (out or a parent of it) not created."""
+    for args, expected in cases:
+        rc, stdout, err = run(app, args + ["--out", out])
+        what = " ".join(args)
+        check(rc == 2, "%s: exit code %d, expected 2" % (what, rc))
+        check(expected in err, "%s: stderr %r lacks %r" % (what, err, expected))
+        check(len(err.strip().splitlines()) == 1, "%s: stderr is not one line: %r" % (what, err))
+        check(stdout == "", "%s: stdout not empty: %r" % (what, stdout))
+        check(not os.path.exists(created), "%s: created %s" % (what, out))
+
+
 def errors(app):
     with tempfile.TemporaryDirectory() as tmp:
         plain_file = os.path.join(tmp, "file")
@@ -63,15 +86,27 @@ def errors(app):
             (["--reading", "C"], "--reading C"),
             (["--sweep", "--scenario", "slow"], "excludes"),
             (["stray"], "stray"),
+            (["--shard", "3/3", "--runs", "5"], "--shard 3/3: use i/n"),
+            (["--shard", "-1/3", "--runs", "5"], "--shard -1/3: use i/n"),
+            (["--shard", "+1/3", "--runs", "5"], "--shard +1/3: use i/n"),
+            (["--shard", "1/0", "--runs", "5"], "--shard 1/0: use i/n"),
+            (["--shard", "0/0", "--runs", "5"], "--shard 0/0: use i/n"),
+            (["--shard", "a/b", "--runs", "5"], "--shard a/b: use i/n"),
+            (["--shard", "1", "--runs", "5"], "--shard 1: use i/n"),
+            (["--shard", "1/3/4", "--runs", "5"], "--shard 1/3/4: use i/n"),
+            (["--shard", " 1/3", "--runs", "5"], "use i/n"),
+            (["--shard", "1/3.0", "--runs", "5"], "--shard 1/3.0: use i/n"),
+            (["--shard", "", "--runs", "5"], "--shard : use i/n"),
+            (["--shard", "0/2"], "this Monte Carlo has 1 run, so at most 1 shard (see"),
+            (["--shard", "0/6", "--runs", "5"], "this Monte Carlo has 5 runs, so at most 5 shards"),
+            (["merge"], "merge: no shard folders given"),
+            (["--runs", "3", "merge", "somewhere"], "--runs cannot be given with merge"),
+            (["merge", "somewhere", "--runs", "3"], "--runs"),
+            (["merge", os.path.join(tmp, "nowhere")], "no such folder"),
+            (["merge", plain_file], "not a folder"),
+            (["merge", tmp], "holds no shard.json"),
         ]
-        for args, expected in cases:
-            rc, out, err = run(app, args + ["--out", new])
-            what = " ".join(args)
-            check(rc == 2, "%s: exit code %d, expected 2" % (what, rc))
-            check(expected in err, "%s: stderr %r lacks %r" % (what, err, expected))
-            check(len(err.strip().splitlines()) == 1, "%s: stderr is not one line: %r" % (what, err))
-            check(out == "", "%s: stdout not empty: %r" % (what, out))
-            check(not os.path.exists(os.path.join(tmp, "new")), "%s: created %s" % (what, new))
+        usage_errors(app, cases, new, os.path.join(tmp, "new"))
 
         bad_out = [
             (os.path.join(plain_file, "sub"), "cannot create"),
@@ -95,6 +130,11 @@ def errors(app):
 
         rc, out, err = run(app, ["--help"])
         check(rc == 0 and "--scenario" in out and err == "", "--help: exit %d" % rc)
+        check("--shard" in out and "merge" in out, "--help lacks --shard or merge")
+        rc, out, err = run(app, ["merge", "--help"])
+        check(rc == 0 and "--out" in out and err == "", "merge --help: exit %d" % rc)
+        rc, out, err = run(app, ["--out", new, "merge", "somewhere"])
+        check(rc == 2 and "give --out after merge" in err, "--out before merge: %d %r" % (rc, err))
 
 
 def comparable(summary):
@@ -147,12 +187,438 @@ def e2e(app):
         with open(os.path.join(b, "timeseries_article.csv"), newline="") as f:
             check(list(csv.reader(f)) == rows, "--threads 1 and 2 give different CSVs")
 
+        # --budget: budget.json splits the trim, height and AoA variance at the end of cruise
+        # into sources whose shares sum to 1; its totals are the covariance along the truth, close
+        # to the Monte Carlo filter's sigma (same model, linearised on the estimate instead).
+        c = os.path.join(tmp, "c")
+        rc, out, err = run(app, args + ["--budget", "--out", c])
+        check(rc == 0, "--budget: exit code %d, stderr %r" % (rc, err))
+        check("error budget at t = 1080 s" in out, "--budget: no budget table on stdout")
+        check(sorted(os.listdir(c)) == ["budget.json", "summary.json", "timeseries_article.csv"],
+              "--budget: files %s" % sorted(os.listdir(c)))
+        with open(os.path.join(c, "budget.json")) as f:
+            budget = json.load(f)
+        check(budget["t"] == 1080 and budget["sum_vs_total"] < 1e-12, "budget t and sum")
+        names = [o["name"] for o in budget["outputs"]]
+        check(names == ["trim", "height", "angle of attack"], "budget outputs %s" % names)
+        for o in budget["outputs"]:
+            shares = sum(src["share"] for src in o["sources"])
+            check(abs(shares - 1) < 1e-9, "%s: shares sum to %r" % (o["name"], shares))
+        sigma_trim = budget["outputs"][0]["sigma"]
+        check(abs(sigma_trim / r["sigma_trim_deg_cruise"] - 1) < 0.2,
+              "budget trim sigma %r far from the filter's %r" % (sigma_trim,
+                                                                 r["sigma_trim_deg_cruise"]))
+        rc, out, err = run(app, args + ["--budget", "--shard", "0/2", "--out", c + "x"])
+        check(rc == 2 and "--budget" in err, "--budget with --shard: exit %d, %r" % (rc, err))
+        check(not os.path.exists(c + "x"), "--budget with --shard created its folder")
+
+
+# The keys that differ between any two invocations with the same options: who ran and how long.
+VOLATILE = re.compile(r'^ *"(command|wall_time_s|wall_time_per_run_s)": .*$\n', re.M)
+
+
+def read(path, mode="r"):
+    with open(path, mode) as f:
+        return f.read()
+
+
+def table(stdout):
+    """The result table of stdout: from its title to the line before 'wrote ...'."""
+    lines = stdout.splitlines()
+    first = next((i for i, l in enumerate(lines) if l.startswith(("Cruise", "Speed sweep"))), 0)
+    end = next((i for i, l in enumerate(lines) if l.startswith("wrote ")), len(lines))
+    return lines[first:end]
+
+
+def campaign(app, tmp, label, args, n, shard_threads):
+    """Runs `args` on one machine and as n shards (shard i with shard_threads[i] threads), merges
+    the shards in reverse order and checks that the merge wrote the single run's files."""
+    single = os.path.join(tmp, label + "-single")
+    rc, out_single, err = run(app, args + ["--threads", str(max(shard_threads)), "--out", single])
+    check(rc == 0 and err == "", "%s single: exit %d, stderr %r" % (label, rc, err))
+    dirs = []
+    for i in range(n):
+        d = os.path.join(tmp, "%s-shard%d" % (label, i))
+        rc, out, err = run(app, args + ["--shard", "%d/%d" % (i, n),
+                                        "--threads", str(shard_threads[i]), "--out", d])
+        check(rc == 0 and err == "", "%s shard %d/%d: exit %d, stderr %r" % (label, i, n, rc, err))
+        check("shard %d/%d" % (i, n) in out and "Cruise" not in out,
+              "%s shard %d/%d: stdout %r" % (label, i, n, out))
+        dirs.append(d)
+    merged = os.path.join(tmp, label + "-merged")
+    rc, out_merged, err = run(app, ["merge"] + dirs[::-1] + ["--out", merged])
+    check(rc == 0 and err == "", "%s merge: exit %d, stderr %r" % (label, rc, err))
+    check("merged from %d shards" % n in out_merged, "%s merge: stdout %r" % (label, out_merged))
+    check(table(out_merged) == table(out_single) and table(out_single),
+          "%s: the merge prints another table than the single run" % label)
+
+    files = sorted(os.listdir(single))
+    check(sorted(os.listdir(merged)) == files,
+          "%s: merged files %s, single %s" % (label, sorted(os.listdir(merged)), files))
+    shard_csvs = sorted(f for d in dirs for f in os.listdir(d) if f.endswith(".csv"))
+    check(shard_csvs == sorted(f for f in files if f.endswith(".csv")),
+          "%s: the shards wrote the time series %s" % (label, shard_csvs))
+    for f in files:
+        if f == "summary.json":
+            continue
+        check(read(os.path.join(single, f), "rb") == read(os.path.join(merged, f), "rb"),
+              "%s: %s differs between the single run and the merge" % (label, f))
+    a = read(os.path.join(single, "summary.json"))
+    b = read(os.path.join(merged, "summary.json"))
+    check(VOLATILE.sub("", a) == VOLATILE.sub("", b),
+          "%s: summary.json differs between the single run and the merge beyond the wall times "
+          "and the command" % label)
+    check(len(VOLATILE.findall(a)) == len(VOLATILE.findall(b)) > 2,
+          "%s: summary.json keys of the wall times and the command differ" % label)
+    # A result's wall time is the sum of its runs' in run order, taken from the shard records.
+    records = []
+    for d in dirs:
+        s = json.loads(read(os.path.join(d, "shard.json")))
+        records += s["records"]
+    records.sort(key=lambda r: (r["case"], r["run"]))
+    results = json.loads(b)["results"]
+    for c, r in enumerate(results):
+        total = 0.0
+        for rec in records:
+            if rec["case"] == c:
+                total += rec["wall_s"]
+        check(r["wall_time_s"] == total, "%s: case %d wall_time_s %r, the shards' runs %r"
+              % (label, c, r["wall_time_s"], total))
+    check(json.loads(b)["command"].split()[1] == "merge", "%s: merged command" % label)
+    return single, dirs
+
+
+def shards(app):
+    with tempfile.TemporaryDirectory() as tmp:
+        fast = ["--scenario", "fast", "--filter", "article,ekf", "--runs", "4"]
+        single, dirs = campaign(app, tmp, "fast", fast, 3, [2, 1, 2])
+        campaign(app, tmp, "sweep", ["--sweep", "--filter", "ekf"], 4, [1, 2, 1, 1])
+
+        # Bad merges: exit 2, one line, nothing written.
+        def bad(name, fix):
+            d = os.path.join(tmp, name)
+            shutil.copytree(dirs[2], d)
+            fix(d)
+            return d
+
+        def set_key(key, value):
+            def fix(d):
+                s = read(os.path.join(d, "shard.json"))
+                s = re.sub(r'^  "%s": .*,$' % key, '  "%s": %s,' % (key, value), s, flags=re.M)
+                with open(os.path.join(d, "shard.json"), "w") as f:
+                    f.write(s)
+            return fix
+
+        def truncate(d):
+            s = read(os.path.join(d, "shard.json"))
+            with open(os.path.join(d, "shard.json"), "w") as f:
+                f.write(s[:len(s) // 2])
+
+        def drop_record(d):
+            lines = read(os.path.join(d, "shard.json")).splitlines(True)
+            first = next(i for i, l in enumerate(lines) if l.startswith('    {"case"'))
+            del lines[first]
+            with open(os.path.join(d, "shard.json"), "w") as f:
+                f.writelines(lines)
+
+        def seed2(d):
+            shutil.rmtree(d)
+            rc, _, err = run(app, ["--scenario", "fast", "--filter", "article,ekf", "--runs", "4",
+                                   "--seed", "2", "--shard", "2/3", "--out", d])
+            check(rc == 0, "shard with --seed 2: exit %d %r" % (rc, err))
+
+        def half(d):
+            shutil.rmtree(d)
+            rc, _, err = run(app, fast + ["--shard", "1/2", "--out", d])
+            check(rc == 0, "shard 1/2: exit %d %r" % (rc, err))
+
+        # Doubles written as the hex strings of their bits (as shard.json writes NaN and
+        # infinities) read back to the same bits: the merge is still the single run.
+        def hexed(d):
+            lines = read(os.path.join(d, "shard.json")).splitlines(True)
+            i = next(i for i, l in enumerate(lines) if l.startswith('    {"case"'))
+            comma = lines[i].rstrip().endswith(",")
+            rec = json.loads(lines[i].strip().rstrip(","))
+            rec["trim"] = ["0x%016x" % struct.unpack("<Q", struct.pack("<d", v))[0]
+                           for v in rec["trim"]]
+            lines[i] = "    " + json.dumps(rec, separators=(",", ":")) + (",\n" if comma else "\n")
+            with open(os.path.join(d, "shard.json"), "w") as f:
+                f.writelines(lines)
+
+        merged = os.path.join(tmp, "merged-hex")
+        rc, _, err = run(app, ["merge", dirs[0], dirs[1], bad("hexed", hexed), "--out", merged])
+        check(rc == 0, "merge with hex doubles: exit %d %r" % (rc, err))
+        check(rc == 0 and VOLATILE.sub("", read(os.path.join(merged, "summary.json"))) ==
+              VOLATILE.sub("", read(os.path.join(single, "summary.json"))),
+              "merge with hex doubles: another summary")
+
+        def bad_hex(d):
+            s = read(os.path.join(d, "shard.json"))
+            with open(os.path.join(d, "shard.json"), "w") as f:
+                f.write(re.sub(r'"trim":\[[^,]*,', '"trim":["0xzz",', s, count=1))
+
+        copy1 = os.path.join(tmp, "copy1")
+        shutil.copytree(dirs[1], copy1)
+        csv_holder = next(d for d in dirs if any(f.endswith(".csv") for f in os.listdir(d)))
+        no_csv = os.path.join(tmp, "no-csv")
+        shutil.copytree(csv_holder, no_csv)
+        for f in os.listdir(no_csv):
+            if f.endswith(".csv"):
+                os.remove(os.path.join(no_csv, f))
+        others = [d for d in dirs if d != csv_holder]
+        out = os.path.join(tmp, "merged-bad", "deeper")
+        cases = [
+            ([dirs[0], dirs[1]], "shard 2/3 is missing"),
+            ([dirs[0]], "shards 1/3, 2/3 are missing"),
+            (dirs + [dirs[1]], "shard 1/3 is given twice"),
+            ([dirs[0], dirs[1], copy1, dirs[2]], "shard 1/3 is given twice"),
+            ([dirs[0], dirs[1], bad("seed2", seed2)], "different options (--seed 1 against --seed 2)"),
+            ([dirs[0], bad("half", half), dirs[2]], "share n"),
+            ([dirs[0], dirs[1], dirs[2], single], "holds no shard.json"),
+            ([dirs[0], dirs[1], bad("truncated", truncate)], "not a shard file"),
+            ([dirs[0], dirs[1], bad("build", set_key("build", '"kf 0.0.1"'))], "another build"),
+            ([dirs[0], dirs[1], bad("format", set_key("format", "99"))], "not a shard file of"),
+            ([dirs[0], dirs[1], bad("jobs", set_key("jobs", "9"))], "malformed shard file"),
+            ([dirs[0], dirs[1], bad("dropped", drop_record)], "malformed shard file"),
+            ([dirs[0], dirs[1], bad("bad-hex", bad_hex)], "'0xzz' is not a number"),
+            (others + [no_csv], "timeseries_"),
+        ]
+        for shard_dirs, expected in cases:
+            rc, stdout, err = run(app, ["merge"] + shard_dirs + ["--out", out])
+            what = "merge " + " ".join(os.path.basename(d) for d in shard_dirs)
+            check(rc == 2, "%s: exit code %d, expected 2" % (what, rc))
+            check(expected in err, "%s: stderr %r lacks %r" % (what, err, expected))
+            check(len(err.strip().splitlines()) == 1, "%s: stderr is not one line: %r" % (what, err))
+            check(stdout == "", "%s: stdout not empty: %r" % (what, stdout))
+            check(not os.path.exists(os.path.dirname(out)), "%s: created %s" % (what, out))
+
+
+def read_timeseries(folder, filt):
+    """The columns of timeseries_<filt>.csv as lists of floats, by header name."""
+    with open(os.path.join(folder, "timeseries_%s.csv" % filt), newline="") as f:
+        rows = list(csv.reader(f))
+    return {name: [float(r[i]) for r in rows[1:]] for i, name in enumerate(rows[0])}
+
+
+FILTERS = ["article", "ekf", "ukf", "sr-ekf", "sr-ukf"]
+# The sigmas the outage test follows (CSV columns) and the errors checked against them.
+COASTING = ["trim_sigma_deg", "sigma_dphi_m", "sigma_dlambda_m", "sigma_dvN_mps", "sigma_dvE_mps"]
+ERRORS = [("trim", "trim_sigma_deg"), ("height", "height_sigma_m"), ("err_dphi_m", "sigma_dphi_m"),
+          ("err_dlambda_m", "sigma_dlambda_m")]
+
+
+def error_of(ts, key, i):
+    """The actual error of epoch i: a CSV err_ column, or estimate − truth of trim or height."""
+    if key.startswith("err_"):
+        return ts[key][i]
+    unit = "deg" if key == "trim" else "m"
+    return ts["%s_est_%s" % (key, unit)][i] - ts["%s_true_%s" % (key, unit)][i]
+
+
+def summary_results(folder):
+    with open(os.path.join(folder, "summary.json")) as f:
+        return {r["filter"]: r for r in json.load(f)["results"]}
+
+
+def outages(app, tmp):
+    """(a) 30 s and 120 s outages in straight cruise (the legs 120-300 s and 360-540 s of FAST),
+    each filter against its own fault-free run: the sigmas grow while it coasts on the INS, the
+    height's stays (the pseudo-measurement goes on), they come back after the outage and the
+    errors stay within 4 sigma throughout."""
+    ref, out = os.path.join(tmp, "reference"), os.path.join(tmp, "outages")
+    rc, _, err = run(app, ["--filter", "all", "--out", ref])
+    check(rc == 0, "fault-free run: exit %d %r" % (rc, err))
+    rc, stdout, err = run(app, ["--filter", "all", "--gnss-outage", "200:30", "--gnss-outage",
+                                "400:120", "--out", out])
+    check(rc == 0, "outage run: exit %d %r" % (rc, err))
+    check("GNSS outage 200:30, GNSS outage 400:120" in stdout and "outage |" in stdout,
+          "outage run: stdout lacks the outages or the update table: %r" % stdout)
+    results = summary_results(out)
+    # For the 30 s and 120 s outage: the least growth of each sigma by the last epoch of the
+    # outage (x reference), and the time after the outage by which each is back within 10 %.
+    windows = [(200, 30, {"trim_sigma_deg": 1.08, "sigma_dphi_m": 1.2, "sigma_dlambda_m": 1.1,
+                          "sigma_dvN_mps": 1.5, "sigma_dvE_mps": 1.5},
+                {"trim_sigma_deg": 10, "sigma_dphi_m": 100, "sigma_dlambda_m": 100,
+                 "sigma_dvN_mps": 60, "sigma_dvE_mps": 60}),
+               (400, 120, {"trim_sigma_deg": 1.25, "sigma_dphi_m": 3.0, "sigma_dlambda_m": 2.5,
+                           "sigma_dvN_mps": 3.0, "sigma_dvE_mps": 3.0},
+                {"trim_sigma_deg": 10, "sigma_dphi_m": 240, "sigma_dlambda_m": 240,
+                 "sigma_dvN_mps": 60, "sigma_dvE_mps": 60})]
+    for f in FILTERS:
+        r = results[f]["updates"]
+        check(r["gnss"]["skipped_by_outage"]["total"] == 150 and
+              r["gnss"]["attempted"]["total"] == 1050 and
+              r["gnss"]["accepted"]["total"] == 1050 and
+              r["height_alone"]["attempted"]["total"] == 150 and
+              r["height_alone"]["accepted"]["total"] == 150,
+              "%s: outage counts %s" % (f, json.dumps(r)))
+        a, b = read_timeseries(ref, f), read_timeseries(out, f)
+        t = b["t_s"]
+        check(t == a["t_s"], "%s: the outage run has other epochs" % f)
+        for start, length, growth, recovery in windows:
+            first, end = t.index(start), t.index(start + length)  # end: the first epoch after
+            for col, least in growth.items():
+                ratio = b[col][end - 1] / a[col][end - 1]
+                check(ratio >= least, "%s, %d s outage: %s grew x%.2f by its end, expected >= x%g"
+                      % (f, length, col, ratio, least))
+                back = next((t[i] - t[end] for i in range(end, len(t))
+                             if b[col][i] <= 1.1 * a[col][i]), None)
+                check(back is not None and back <= recovery[col],
+                      "%s, %d s outage: %s back within 10 %% of the fault-free sigma after %s s, "
+                      "expected <= %d s" % (f, length, col, back, recovery[col]))
+            worst = max(abs(b["height_sigma_m"][i] / a["height_sigma_m"][i] - 1)
+                        for i in range(first, end))
+            check(worst < 0.02, "%s, %d s outage: the height sigma moved %.1f %% (the "
+                  "pseudo-measurement goes on)" % (f, length, 100 * worst))
+            for key, sigma in ERRORS:
+                span = range(first, min(len(t), end + 240))
+                k = max(span, key=lambda i: abs(error_of(b, key, i)) / b[sigma][i])
+                check(abs(error_of(b, key, k)) <= 4 * b[sigma][k],
+                      "%s, %d s outage: %s error %.4g at %g s is beyond 4 sigma (%.4g)"
+                      % (f, length, key, error_of(b, key, k), t[k], b[sigma][k]))
+
+
+JUMP = ["--gnss-jump", "680:60:500"]  # 500 m north at 680-739 s, the straight leg 660-800 s
+
+
+def jump(app, tmp):
+    """(b) A 500 m jump of the position fixes: with the gate every jumped fix is rejected and the
+    latitude error stays small; without it the estimate follows the jump."""
+    gated, free = os.path.join(tmp, "jump-gate"), os.path.join(tmp, "jump")
+    rc, stdout, err = run(app, ["--filter", "all", "--gate", "0.999"] + JUMP + ["--out", gated])
+    check(rc == 0 and err == "", "jump with the gate: exit %d %r" % (rc, err))
+    check("GNSS jump 680:60:500, NIS gate 0.999" in stdout, "jump run: stdout %r" % stdout)
+    rc, _, err = run(app, ["--filter", "all"] + JUMP + ["--out", free])
+    check(rc == 0 and err == "", "jump without the gate: exit %d %r" % (rc, err))
+    with_gate, without = summary_results(gated), summary_results(free)
+    for f in FILTERS:
+        g, n = with_gate[f]["updates"]["gnss"], without[f]["updates"]["gnss"]
+        check(g["jumped"]["total"] == 60 and g["jumped_rejected_by_gate"]["total"] == 60,
+              "%s: %s of the 60 jumped fixes rejected" % (f, g["jumped_rejected_by_gate"]))
+        # The gate at 0.999 also rejects about 1 in 1000 good fixes (seed 1: 2 of 1140).
+        false_alarms = g["rejected_by_gate"]["total"] - 60
+        check(0 <= false_alarms <= 5, "%s: %d good fixes rejected" % (f, false_alarms))
+        check(g["accepted"]["total"] + g["rejected_by_gate"]["total"] == 1200, "%s: %s" % (f, g))
+        check(with_gate[f]["updates"]["height_alone"]["attempted"]["total"] ==
+              g["rejected_by_gate"]["total"], "%s: no height update for each rejected fix" % f)
+        check(n["jumped"]["total"] == 60 and n["rejected_by_gate"]["total"] == 0,
+              "%s without the gate: %s" % (f, n))
+        a, b = read_timeseries(gated, f), read_timeseries(free, f)
+        t = a["t_s"]
+        span = range(t.index(680), t.index(1040))
+        worst_gated = max(abs(a["err_dphi_m"][i]) for i in span)
+        worst_free = max(abs(b["err_dphi_m"][i]) for i in span)
+        worst_ratio = max(abs(a["err_dphi_m"][i]) / a["sigma_dphi_m"][i] for i in span)
+        check(worst_gated < 30 and worst_ratio < 4,
+              "%s with the gate: latitude error up to %.1f m (%.1f sigma)"
+              % (f, worst_gated, worst_ratio))
+        pulled = max(abs(b["err_dphi_m"][i]) / b["sigma_dphi_m"][i] for i in span)
+        check(worst_free > 80 and pulled > 10,
+              "%s without the gate: latitude error only %.1f m (%.1f sigma): the jump did not "
+              "pull the estimate" % (f, worst_free, pulled))
+
+
+def counts(app, tmp):
+    """(c) The update counts of a 3-run Monte Carlo with an outage, a jump that overlaps another
+    outage, the gate and the speed log: totals and per-run means add up, and the campaign split
+    into 2 shards and merged writes the same summary."""
+    common = ["--filter", "article,ekf", "--runs", "3", "--speed-log", "--gate", "0.999",
+              "--gnss-outage", "200:30"]
+    args = common + ["--gnss-outage", "700:10"] + JUMP
+    single, dirs = campaign(app, tmp, "faults", args, 2, [1, 1])
+    # A shard of another fault list is not of this campaign; the message shows every window.
+    other = os.path.join(tmp, "faults-other")
+    rc, _, err = run(app, common + JUMP + ["--shard", "1/2", "--out", other])
+    check(rc == 0, "shard of other faults: exit %d %r" % (rc, err))
+    rc, _, err = run(app, ["merge", dirs[0], other, "--out", os.path.join(tmp, "faults-bad")])
+    expected = ("different options (--gnss-outage 200:30 --gnss-outage 700:10 against "
+                "--gnss-outage 200:30)")
+    check(rc == 2 and expected in err, "merge of other faults: exit %d %r" % (rc, err))
+    with open(os.path.join(single, "summary.json")) as f:
+        s = json.load(f)
+    o = s["options"]
+    check(o["gnss_outages"] == [{"start_s": 200, "duration_s": 30},
+                                {"start_s": 700, "duration_s": 10}] and
+          o["gnss_jumps"] == [{"start_s": 680, "duration_s": 60, "north_m": 500}] and
+          o["gate_probability"] == 0.999, "summary.json options %s" % o)
+    runs = 3
+    for r in s["results"]:
+        u, f = r["updates"], r["filter"]
+        for kind in u.values():
+            for c in kind.values():
+                check(c["per_run"] == c["total"] / runs, "%s: per_run %s" % (f, c))
+        g = {k: v["total"] for k, v in u["gnss"].items()}
+        # 1200 epochs; 40 in outages (200-229, 700-709); the jump's 60 minus the 10 of 700-709.
+        check(g["skipped_by_outage"] == 40 * runs and g["attempted"] == 1160 * runs,
+              "%s: %s" % (f, g))
+        check(g["jumped"] == 50 * runs and g["jumped_rejected_by_gate"] == 50 * runs,
+              "%s: jumped %s" % (f, g))
+        check(g["accepted"] + g["rejected_by_gate"] == g["attempted"], "%s: %s" % (f, g))
+        check(g["rejected_by_gate"] - g["jumped_rejected_by_gate"] <= 5 * runs, "%s: %s" % (f, g))
+        h = {k: v["total"] for k, v in u["height_alone"].items()}
+        check(h["attempted"] == g["skipped_by_outage"] + g["rejected_by_gate"] and
+              h["attempted"] == h["accepted"] + h["rejected_by_gate"], "%s: height %s" % (f, h))
+        log = {k: v["total"] for k, v in u["speed_log"].items()}
+        # The article filter folds the log into its GNSS or height update; kf's filters update
+        # it on its own every epoch.
+        expected_log = 0 if f == "article" else 1200 * runs
+        check(log["attempted"] == expected_log and
+              log["attempted"] == log["accepted"] + log["rejected_by_gate"],
+              "%s: speed log %s" % (f, log))
+
+
+def bad_fault_options(app, tmp):
+    """(d) Bad fault or gate values: exit 2, one line, nothing written."""
+    new = os.path.join(tmp, "bad", "deeper")
+    cases = [
+        (["--gnss-outage", "400"], "--gnss-outage 400: use START:DURATION"),
+        (["--gnss-outage", "400:"], "--gnss-outage 400:: use START:DURATION"),
+        (["--gnss-outage", "a:30"], "--gnss-outage a:30: use START:DURATION"),
+        (["--gnss-outage", "400:30:5"], "--gnss-outage 400:30:5: use START:DURATION"),
+        (["--gnss-outage", "400:nan"], "use START:DURATION"),
+        (["--gnss-outage", "+400:30"], "use START:DURATION"),
+        (["--gnss-outage", "-5:30"], "--gnss-outage -5:30: START must be 0 s or later"),
+        (["--gnss-outage", "1200:30"], "START must be before the end of the run (1200 s)"),
+        (["--gnss-outage", "400:0"], "--gnss-outage 400:0: DURATION must be positive"),
+        (["--gnss-outage", "400:-30"], "DURATION must be positive"),
+        (["--gnss-outage", "400:30", "500:30"], "500:30"),
+        (["--gnss-jump", "600:60"], "--gnss-jump 600:60: use START:DURATION:METERS"),
+        (["--gnss-jump", "600:60:500m"], "use START:DURATION:METERS"),
+        (["--gnss-jump", "600:60:0"], "METERS must be non-zero and at most 100000 m"),
+        (["--gnss-jump", "600:60:-100001"], "METERS must be non-zero"),
+        (["--gnss-jump", "600:0:500"], "DURATION must be positive"),
+        (["--gnss-jump", "1300:10:500"], "START must be before the end of the run"),
+        (["--gate", "0"], "--gate 0: use a probability P with 0 < P < 1"),
+        (["--gate", "1"], "--gate 1: use a probability"),
+        (["--gate", "-0.5"], "--gate -0.5: use a probability"),
+        (["--gate", "0.999x"], "--gate 0.999x: use a probability"),
+        (["--gate", "nan"], "--gate nan: use a probability"),
+        (["--gate", ""], "--gate : use a probability"),
+        (["--gate", "0.9", "--gnss-outage", "10:x"], "--gnss-outage 10:x"),
+        (["merge", "somewhere", "--gate", "0.9"], "--gate"),
+        (["--gnss-outage", "10:5", "merge", "somewhere"],
+         "--gnss-outage cannot be given with merge"),
+    ]
+    usage_errors(app, cases, new, os.path.dirname(new))
+    rc, out, err = run(app, ["--help"])
+    check(rc == 0 and all(o in out for o in ("--gnss-outage", "--gnss-jump", "--gate")),
+          "--help lacks the fault options")
+
+
+def faults(app):
+    with tempfile.TemporaryDirectory() as tmp:
+        bad_fault_options(app, tmp)
+        outages(app, tmp)
+        jump(app, tmp)
+        counts(app, tmp)
+
 
 def main():
-    if len(sys.argv) != 3 or sys.argv[1] not in ("errors", "e2e"):
+    modes = {"errors": errors, "e2e": e2e, "shards": shards, "faults": faults}
+    if len(sys.argv) != 3 or sys.argv[1] not in modes:
         print(__doc__, file=sys.stderr)
         return 2
-    (errors if sys.argv[1] == "errors" else e2e)(sys.argv[2])
+    modes[sys.argv[1]](sys.argv[2])
     if failures:
         print("%d check(s) failed" % len(failures))
         return 1

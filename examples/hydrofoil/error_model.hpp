@@ -104,6 +104,12 @@ struct error_model {
     H(0, dvN) = H(1, dvE) = H(2, dphi) = H(3, dh) = H(4, dlambda) = 1.0;
     return H;
   }
+  /// The height pseudo-measurement alone (the row h of H_gnss), for the epochs without a fix.
+  static kf::matrix<1, size> H_height() {
+    kf::matrix<1, size> H = kf::matrix<1, size>::Zero();
+    H(0, dh) = 1.0;
+    return H;
+  }
   /// R = diag(0.3², 0.3², (50/R)², sigma_hm², (50/(R cos phi))²).
   kf::matrix<5, 5> R_gnss(double phi) const {
     const double sv = table.gnss_velocity, sp = table.gnss_position / R_earth;

@@ -6,16 +6,19 @@
 
 #include <cmath>
 #include <cstddef>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
 #include "hydrofoil/constants.hpp"
 #include "hydrofoil/error_model.hpp"
+#include "hydrofoil/faults.hpp"
 #include "hydrofoil/kf_measurements.hpp"
 #include "hydrofoil/kf_model.hpp"
 #include "hydrofoil/simulation.hpp"
 #include "kf/autodiff.hpp"
 #include "kf/ekf.hpp"
+#include "kf/options.hpp"
 #include "kf/result.hpp"
 #include "kf/sr_ekf.hpp"
 #include "kf/sr_ukf.hpp"
@@ -69,6 +72,15 @@ inline epoch record(double t, const truth_sample& ts, const sensors& instruments
                            std::to_string(t) + " s: " + std::string(kf::to_string(s)));
 }
 
+/// Whether an update was applied: true when accepted, false when the NIS gate rejected it (an
+/// expected outcome, counted by the caller); any other status is a failure and throws.
+template <class Result>
+bool applied(const Result& r, const char* what, double t) {
+  if (r) return true;
+  if (r.status == kf::status::gated) return false;
+  fail(what, r.status, t);
+}
+
 /// Runs one scenario with one seed through the filter type Filter over ins_model.
 template <class Filter>
 run_result simulate(const run_options& o) {
@@ -87,9 +99,12 @@ run_result simulate(const run_options& o) {
   x0[ins_model::h] = world.ic.h;
   x0[ins_model::lambda] = world.ic.lambda;
   const ins_model::covariance P0 = model.P0(x0, world.m0, o.p0);
-  Filter filter(model, x0, P0);
+  kf::filter_options options;
+  options.gate_probability = o.gate_probability;
+  Filter filter(model, x0, P0, options);
 
-  const gnss_fix_measurement fix{model.table, o.sigma_hm};
+  const gnss_fix_measurement fix_model{model.table, o.sigma_hm};
+  const height_measurement height_model{o.sigma_hm};
   const int last = run_world::last_step(o);
   out.epochs.reserve(static_cast<std::size_t>(last / steps_per_epoch));
   imu_block block;
@@ -105,13 +120,27 @@ run_result simulate(const run_options& o) {
     block = block.next();
     if (k % steps_per_epoch != 0) continue;
 
-    const auto r = filter.update(fix, gnss_fix_measurement::from(instruments.gnss(ts)));
-    if (!r) fail("GNSS update", r.status, k * dt_imu);
-    if (o.speed_log) {
-      const auto rl = filter.update(speed_log_measurement{m, model.table.speed_log},
-                                    kf::vector<1>{instruments.speed_log(ts)});
-      if (!rl) fail("speed-log update", rl.status, k * dt_imu);
+    // GNSS + height (the fix is drawn every epoch, so that the noise does not depend on the
+    // faults); without a fix, or when the gate rejected it, the height pseudo-measurement alone;
+    // then the log.
+    const double t = epoch_time(k);
+    const std::optional<gnss_sample> fix = o.faults.deliver(t, instruments.gnss(ts));
+    bool fixed = false;
+    if (fix) {
+      fixed = applied(filter.update(fix_model, gnss_fix_measurement::from(*fix)), "GNSS update",
+                      k * dt_imu);
+      out.updates.add_gnss(fixed, o.faults.jumped(t));
+    } else {
+      ++out.updates.gnss_outage;
     }
+    if (!fixed)
+      out.updates.height.add(applied(filter.update(height_model, height_measurement::zero()),
+                                     "height update", k * dt_imu));
+    if (o.speed_log)
+      out.updates.speed_log.add(
+          applied(filter.update(speed_log_measurement{m, model.table.speed_log},
+                                kf::vector<1>{instruments.speed_log(ts)}),
+                  "speed-log update", k * dt_imu));
     out.epochs.push_back(record(k * dt_imu, ts, instruments, filter.x(), filter.P(), P0, m));
   }
   return out;
@@ -123,7 +152,9 @@ run_result simulate(const run_options& o) {
 /// 0.1 s block of 10 IMU samples, the article's 5-component GNSS + height update at 1 Hz, then
 /// the speed log if o.speed_log). The article-filter options o.F_variant and o.linearize_on have
 /// no meaning here (the Jacobian is the algorithm's own, by AD): anything but their defaults
-/// throws std::invalid_argument. A failed predict or update throws std::runtime_error.
+/// throws std::invalid_argument. o.faults and o.gate_probability act as in simulate(): an update
+/// rejected by the NIS gate (kf::status::gated) is counted in run_result::updates; any other
+/// failed predict or update throws std::runtime_error.
 inline run_result simulate_kf(filter_kind kind, const run_options& o) {
   if (o.F_variant != error_model::variant::coupled)
     throw std::invalid_argument(

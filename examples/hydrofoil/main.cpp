@@ -1,23 +1,31 @@
 // SPDX-License-Identifier: MIT
 // kf-hydrofoil: runs the hydrofoil AHRS/INS of spec shared/spec/hydrofoil-ahrs.md with the
 // article's filter or kf's four, as one run, a Monte Carlo over seeds or the constant-speed sweep,
-// and writes summary.json (Part C), 1 Hz CSV time series and sweep.json into --out.
+// and writes summary.json (Part C), 1 Hz CSV time series and sweep.json into --out; with
+// --shard i/n one slice of the runs into shard.json, which `kf-hydrofoil merge` combines.
 // Exit codes: 0 done, 1 runtime failure, 2 bad command line or output folder, 130 interrupted.
 #include <atomic>
 #include <chrono>
 #include <csignal>
+#include <cstddef>
 #include <exception>
+#include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iostream>
+#include <optional>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include "hydrofoil/app_options.hpp"
+#include "hydrofoil/budget_report.hpp"
 #include "hydrofoil/csv.hpp"
 #include "hydrofoil/monte_carlo.hpp"
 #include "hydrofoil/output_dir.hpp"
 #include "hydrofoil/progress.hpp"
 #include "hydrofoil/report.hpp"
+#include "hydrofoil/shard.hpp"
 
 namespace {
 
@@ -28,35 +36,6 @@ std::atomic<bool> stop_requested{false};
 static_assert(std::atomic<bool>::is_always_lock_free, "the signal handler needs a lock-free flag");
 
 extern "C" void on_signal(int) { stop_requested.store(true); }
-
-/// The cases of one invocation: each filter on the scenario, or each filter × speed × log for
-/// the sweep (without the log first, then with it).
-std::vector<case_spec> build_cases(const app_options& o) {
-  run_options base;
-  base.seed = o.seed;
-  base.reading = o.reading;
-  base.F_variant = o.F_variant;
-  base.sigma_hm = o.sigma_hm;
-  std::vector<case_spec> cases;
-  for (filter_id f : o.filters) {
-    if (!o.sweep) {
-      run_options r = base;
-      r.trajectory = o.trajectory;
-      r.speed_log = o.speed_log;
-      cases.push_back({f, r, o.runs});
-      continue;
-    }
-    for (double U : sweep_speeds) {
-      for (bool log : {false, true}) {
-        run_options r = base;
-        r.trajectory = scenario::constant_speed(U);
-        r.speed_log = log;
-        cases.push_back({f, r, o.runs});
-      }
-    }
-  }
-  return cases;
-}
 
 void write_json(const std::filesystem::path& path, const nlohmann::ordered_json& j) {
   std::ofstream f(path);
@@ -69,36 +48,37 @@ std::string describe(const app_options& o) {
   std::string s = o.sweep ? "sweep CONST(U)" : name(o.trajectory);
   if (!o.sweep) s += o.speed_log ? ", speed log" : ", no speed log";
   s += ", " + name(o.F_variant) + " F, sigma_hm " + shortest(o.sigma_hm) + " m, reading " +
-       name(o.reading) + "; " + std::to_string(o.runs) + (o.runs == 1 ? " run" : " runs") +
-       " (seed " + std::to_string(o.seed);
+       name(o.reading);
+  for (const gnss_outage& g : o.faults.outages) s += ", GNSS outage " + name(g);
+  for (const gnss_jump& j : o.faults.jumps) s += ", GNSS jump " + name(j);
+  if (o.gate_probability > 0) s += ", NIS gate " + shortest(o.gate_probability);
+  s += "; " + std::to_string(o.runs) + (o.runs == 1 ? " run" : " runs") + " (seed " +
+       std::to_string(o.seed);
   if (o.runs > 1) s += "..." + std::to_string(o.seed + static_cast<std::uint64_t>(o.runs) - 1);
   return s + ") per case";
 }
 
-int run(int argc, char** argv) {
-  const auto start = std::chrono::steady_clock::now();
-  std::optional<app_options> parsed = parse_options(argc, argv, std::cout);
-  if (!parsed) return 0;
-  const app_options& o = *parsed;
-  output_dir out(o.out);  // creates and probes the folder before the long computation
+void print_written(const output_dir& out, const std::vector<std::string>& written, double wall) {
+  std::cout << "wrote " << out.target().string() << "/{";
+  for (std::size_t i = 0; i < written.size(); ++i) std::cout << (i ? "," : "") << written[i];
+  std::cout << "} in " << fixed(wall, 0, 1) << " s\n";
+}
 
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+/// Whether a GNSS fault or the gate is on (then the update counts are printed).
+bool faults_or_gate(const app_options& o) { return !o.faults.empty() || o.gate_probability > 0; }
 
-  const std::vector<case_spec> cases = build_cases(o);
-  int total = 0;
-  for (const case_spec& c : cases) total += c.runs;
-  std::vector<case_outcome> results;
-  {
-    progress_bar bar("kf-hydrofoil", total);
-    results = run_cases(
-        cases, o.threads, [&] { bar.tick(); }, stop_requested);
-  }
-
+/// summary.json (Part C) of a complete Monte Carlo, without the final wall_time_s.
+nlohmann::ordered_json summary_json(const app_options& o, const std::string& command,
+                                    const std::vector<case_outcome>& results) {
+  nlohmann::ordered_json outages = nlohmann::ordered_json::array();
+  for (const gnss_outage& g : o.faults.outages)
+    outages.push_back({{"start_s", g.window.start}, {"duration_s", g.window.duration}});
+  nlohmann::ordered_json jumps = nlohmann::ordered_json::array();
+  for (const gnss_jump& j : o.faults.jumps)
+    jumps.push_back(
+        {{"start_s", j.window.start}, {"duration_s", j.window.duration}, {"north_m", j.north_m}});
   nlohmann::ordered_json summary;
   summary["app"] = "kf-hydrofoil";
-  std::string command;
-  for (int i = 0; i < argc; ++i) command += (i ? " " : "") + std::string(argv[i]);
   summary["command"] = command;
   summary["options"] = {{"scenario", o.sweep ? "sweep" : name(o.trajectory)},
                         {"speed_log", o.speed_log},
@@ -108,14 +88,27 @@ int run(int argc, char** argv) {
                         {"F", name(o.F_variant)},
                         {"sigma_hm_m", o.sigma_hm},
                         {"reading", name(o.reading)},
-                        {"threads", o.threads}};
+                        {"threads", o.threads},
+                        {"gnss_outages", outages},
+                        {"gnss_jumps", jumps},
+                        {"gate_probability", o.gate_probability}};
   summary["requirements"] = {{"trim_deg", required_trim_deg},
                              {"height_m", required_height_m},
                              {"aoa_deg", required_aoa_deg}};
   nlohmann::ordered_json list = nlohmann::ordered_json::array();
   for (const case_outcome& c : results) list.push_back(case_json(c, !o.sweep));
   summary["results"] = list;
+  return summary;
+}
 
+/// Writes the files of a complete Monte Carlo (sweep.json or the time series, then
+/// summary.json), commits them and prints the result table. `write_ts(c, path)` writes the CSV
+/// of case c's first seed. The same for a single-machine run and a merge.
+void write_results(output_dir& out, const app_options& o, const std::string& command,
+                   const std::vector<case_outcome>& results,
+                   const std::function<void(std::size_t, const std::filesystem::path&)>& write_ts,
+                   std::chrono::steady_clock::time_point start, const std::string& heading) {
+  nlohmann::ordered_json summary = summary_json(o, command, results);
   std::vector<std::string> written;
   if (o.sweep) {
     nlohmann::ordered_json sweep = nlohmann::ordered_json::array();
@@ -123,11 +116,22 @@ int run(int argc, char** argv) {
     write_json(out.staged("sweep.json"), sweep);
     written.push_back("sweep.json");
   } else {
-    for (const case_outcome& c : results) {
-      const std::string file = timeseries_file(c.spec.filter);
-      write_timeseries_csv(out.staged(file), c.first);
+    for (std::size_t c = 0; c < results.size(); ++c) {
+      const std::string file = timeseries_file(results[c].spec.filter);
+      write_ts(c, out.staged(file));
       written.push_back(file);
     }
+  }
+  std::optional<budget_result> budget;
+  if (o.budget) {
+    run_options ro;
+    ro.trajectory = o.trajectory;
+    ro.reading = o.reading;
+    ro.sigma_hm = o.sigma_hm;
+    ro.speed_log = o.speed_log;
+    budget = error_budget_along_truth(ro);
+    write_json(out.staged("budget.json"), budget_json(*budget));
+    written.push_back("budget.json");
   }
   summary["wall_time_s"] =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -135,14 +139,118 @@ int run(int argc, char** argv) {
   written.push_back("summary.json");
   out.commit();
 
-  std::cout << "kf-hydrofoil: " << describe(o) << '\n';
-  if (o.sweep)
+  std::cout << heading << '\n';
+  if (o.sweep) {
     print_sweep(std::cout, results);
-  else
+  } else {
     print_cases(std::cout, results);
-  std::cout << "wrote " << out.target().string() << "/{";
-  for (std::size_t i = 0; i < written.size(); ++i) std::cout << (i ? "," : "") << written[i];
-  std::cout << "} in " << fixed(summary["wall_time_s"].get<double>(), 0, 1) << " s\n";
+    if (faults_or_gate(o)) print_updates(std::cout, results);
+  }
+  if (budget) print_budget(*budget);
+  print_written(out, written, summary["wall_time_s"].get<double>());
+}
+
+/// --shard i/n: runs this shard's jobs and writes the time series of the runs 0 among them and
+/// shard.json (last).
+int run_shard(const app_options& o, const std::vector<case_spec>& cases, const std::string& command,
+              std::chrono::steady_clock::time_point start) {
+  const shard_spec shard = *o.shard;
+  output_dir out(o.out);
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+
+  const std::vector<job> jobs = shard_jobs(cases, shard);
+  run_records records(cases);
+  {
+    progress_bar bar("kf-hydrofoil shard " + name(shard), static_cast<int>(jobs.size()));
+    records = run_jobs(
+        cases, jobs, o.threads, [&] { bar.tick(); }, stop_requested);
+  }
+
+  std::vector<std::string> written;
+  nlohmann::ordered_json timeseries = nlohmann::ordered_json::array();
+  if (!o.sweep) {
+    for (std::size_t c = 0; c < cases.size(); ++c) {
+      if (!records.first[c]) continue;
+      const std::string file = timeseries_file(cases[c].filter);
+      write_timeseries_csv(out.staged(file), *records.first[c]);
+      timeseries.push_back({{"case", c}, {"file", file}});
+      written.push_back(file);
+    }
+  }
+  std::vector<nlohmann::ordered_json> lines;
+  lines.reserve(jobs.size());
+  for (const job& jb : jobs)
+    lines.push_back(
+        shard_record(cases[jb.c], jb, records.summaries[jb.c][static_cast<std::size_t>(jb.i)]));
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  write_shard_file(out.staged(shard_file_name),
+                   shard_header(o, command, all_jobs(cases).size(), timeseries, wall), lines);
+  written.push_back(shard_file_name);
+  out.commit();
+
+  std::cout << "kf-hydrofoil: shard " << name(shard) << " of " << describe(o) << "\n"
+            << "ran " << jobs.size() << " of " << all_jobs(cases).size() << " runs; combine the "
+            << shard.count << " shard folders with kf-hydrofoil merge DIR... --out DIR\n";
+  print_written(out, written, wall);
+  return 0;
+}
+
+/// merge SHARD_DIR... --out DIR: the files of the single-machine run from the shards.
+int run_merge(const merge_options& m, const std::string& command,
+              std::chrono::steady_clock::time_point start) {
+  merged_campaign campaign = merge_shards(m.shards);  // every check before anything is written
+  campaign.options.out = m.out;
+  output_dir out(m.out);
+  const std::vector<case_outcome> results =
+      combine_cases(campaign.cases, std::move(campaign.records));
+  write_results(
+      out, campaign.options, command, results,
+      [&](std::size_t c, const std::filesystem::path& to) {
+        std::filesystem::copy_file(campaign.timeseries[c], to,
+                                   std::filesystem::copy_options::overwrite_existing);
+      },
+      start,
+      "kf-hydrofoil: " + describe(campaign.options) + "; merged from " +
+          std::to_string(campaign.shards) + (campaign.shards == 1 ? " shard" : " shards"));
+  return 0;
+}
+
+int run(int argc, char** argv) {
+  const auto start = std::chrono::steady_clock::now();
+  std::optional<invocation> parsed = parse_command_line(argc, argv, std::cout);
+  if (!parsed) return 0;
+  std::string command;
+  for (int i = 0; i < argc; ++i) command += (i ? " " : "") + std::string(argv[i]);
+  if (const merge_options* m = std::get_if<merge_options>(&*parsed))
+    return run_merge(*m, command, start);
+
+  const app_options& o = std::get<app_options>(*parsed);
+  const std::vector<case_spec> cases = build_cases(o);
+  const std::size_t total = all_jobs(cases).size();
+  if (o.shard && static_cast<std::size_t>(o.shard->count) > total)
+    throw usage_error("--shard " + name(*o.shard) + ": this Monte Carlo has " +
+                      std::to_string(total) + (total == 1 ? " run" : " runs") + ", so at most " +
+                      std::to_string(total) + (total == 1 ? " shard" : " shards"));
+  if (o.shard) return run_shard(o, cases, command, start);
+
+  output_dir out(o.out);  // creates and probes the folder before the long computation
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+
+  std::vector<case_outcome> results;
+  {
+    progress_bar bar("kf-hydrofoil", static_cast<int>(total));
+    results = run_cases(
+        cases, o.threads, [&] { bar.tick(); }, stop_requested);
+  }
+  write_results(
+      out, o, command, results,
+      [&](std::size_t c, const std::filesystem::path& to) {
+        write_timeseries_csv(to, results[c].first);
+      },
+      start, "kf-hydrofoil: " + describe(o));
   return 0;
 }
 

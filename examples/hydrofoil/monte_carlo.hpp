@@ -2,7 +2,7 @@
 // Monte Carlo of the hydrofoil runs: each (filter, options, seed) run is reduced to sums over the
 // cruise window, the end of cruise and the 360° turn, on a pool of std::threads. Every run is
 // independent and the sums are combined in seed order, so the result is the same for any number
-// of threads, bit for bit.
+// of threads, bit for bit, and for any split of the runs into shards (shard.hpp) merged back.
 #pragma once
 
 #include <algorithm>
@@ -10,9 +10,11 @@
 #include <chrono>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <exception>
 #include <functional>
 #include <mutex>
+#include <optional>
 #include <thread>
 #include <vector>
 
@@ -79,12 +81,14 @@ struct run_summary {
   epoch end;  ///< the epoch at t = 1080 s
   int n_turn3 = 0;
   output_sums turn3_trim;
+  update_counts updates;  ///< what the run's 1 Hz updates did
   double wall_s = 0;
 };
 
 /// Reduces one run to its sums.
 inline run_summary summarize(const run_result& r) {
   run_summary s;
+  s.updates = r.updates;
   for (const epoch& e : r.epochs) {
     const long t = std::lround(e.t);
     if (t == static_cast<long>(cruise_end)) {
@@ -130,6 +134,7 @@ struct case_stats {
   kf::vector<4> bias_sigma_end = kf::vector<4>::Zero();           ///< RMS over runs [SI]
   // The 360° turn (800-980 s).
   double turn3_rms_trim = 0, turn3_max_abs_trim = 0, turn3_sigma_trim = 0, turn3_nees_trim = 0;
+  update_counts updates;  ///< summed over the runs
   double wall_s_sum = 0;  ///< summed wall time of the runs (one core's time)
 };
 
@@ -147,6 +152,7 @@ inline case_stats combine(const std::vector<run_summary>& runs) {
   int n_end = 0;
   for (const run_summary& r : runs) {
     c.wall_s_sum += r.wall_s;
+    c.updates += r.updates;
     if (r.n_cruise > 0) {
       const double n = r.n_cruise;
       n_epochs += n;
@@ -231,32 +237,90 @@ struct case_outcome {
   run_result first;
 };
 
-/// Thrown by run_cases when `stop` was raised (an interrupt): nothing is reported.
+/// The cases of one invocation: each filter on the scenario, or each filter × speed × log for
+/// the sweep (without the log first, then with it).
+inline std::vector<case_spec> build_cases(const app_options& o) {
+  run_options base;
+  base.seed = o.seed;
+  base.reading = o.reading;
+  base.F_variant = o.F_variant;
+  base.sigma_hm = o.sigma_hm;
+  base.faults = o.faults;
+  base.gate_probability = o.gate_probability;
+  std::vector<case_spec> cases;
+  for (filter_id f : o.filters) {
+    if (!o.sweep) {
+      run_options r = base;
+      r.trajectory = o.trajectory;
+      r.speed_log = o.speed_log;
+      cases.push_back({f, r, o.runs});
+      continue;
+    }
+    for (double U : sweep_speeds) {
+      for (bool log : {false, true}) {
+        run_options r = base;
+        r.trajectory = scenario::constant_speed(U);
+        r.speed_log = log;
+        cases.push_back({f, r, o.runs});
+      }
+    }
+  }
+  return cases;
+}
+
+/// One run of the Monte Carlo: run index i of case c, with the seed cases[c].options.seed + i.
+struct job {
+  std::size_t c = 0;
+  int i = 0;
+  friend bool operator==(const job&, const job&) = default;
+};
+
+/// Every run of `cases`, case by case and run by run. This numbering is the order in which the
+/// runs are combined, and that of --shard: job j belongs to shard j mod n.
+inline std::vector<job> all_jobs(const std::vector<case_spec>& cases) {
+  std::vector<job> jobs;
+  for (std::size_t c = 0; c < cases.size(); ++c)
+    for (int i = 0; i < cases[c].runs; ++i) jobs.push_back({c, i});
+  return jobs;
+}
+
+/// The jobs of one shard: j mod s.count == s.index, in job order.
+inline std::vector<job> shard_jobs(const std::vector<case_spec>& cases, const shard_spec& s) {
+  const std::vector<job> all = all_jobs(cases);
+  std::vector<job> mine;
+  for (std::size_t j = static_cast<std::size_t>(s.index); j < all.size();
+       j += static_cast<std::size_t>(s.count))
+    mine.push_back(all[j]);
+  return mine;
+}
+
+/// What the runs leave before they are combined: the sums of every run by case and run index
+/// (left at their defaults for the runs of other shards), and the time series of a case's run 0
+/// when it ran here.
+struct run_records {
+  std::vector<std::vector<run_summary>> summaries;  ///< [case][run index]
+  std::vector<std::optional<run_result>> first;     ///< [case]
+
+  run_records() = default;
+  explicit run_records(const std::vector<case_spec>& cases)
+      : summaries(cases.size()), first(cases.size()) {
+    for (std::size_t c = 0; c < cases.size(); ++c)
+      summaries[c].resize(static_cast<std::size_t>(cases[c].runs));
+  }
+};
+
+/// Thrown by run_jobs when `stop` was raised (an interrupt): nothing is reported.
 struct interrupted : std::exception {
   const char* what() const noexcept override { return "interrupted"; }
 };
 
-/// Runs every (case, seed) on `threads` threads. `done` is called (serialised) after each run;
-/// when `stop` becomes true the workers stop taking runs and run_cases throws `interrupted`.
+/// Runs `jobs` of `cases` on `threads` threads. `done` is called (serialised) after each run;
+/// when `stop` becomes true the workers stop taking runs and run_jobs throws `interrupted`.
 /// The first exception of any run is rethrown after all workers have joined.
-inline std::vector<case_outcome> run_cases(const std::vector<case_spec>& cases, unsigned threads,
-                                           const std::function<void()>& done,
-                                           const std::atomic<bool>& stop) {
-  struct job {
-    std::size_t c;
-    int i;
-  };
-  std::vector<job> jobs;
-  for (std::size_t c = 0; c < cases.size(); ++c)
-    for (int i = 0; i < cases[c].runs; ++i) jobs.push_back({c, i});
-
-  std::vector<std::vector<run_summary>> summaries(cases.size());
-  std::vector<case_outcome> out(cases.size());
-  for (std::size_t c = 0; c < cases.size(); ++c) {
-    summaries[c].resize(static_cast<std::size_t>(cases[c].runs));
-    out[c].spec = cases[c];
-  }
-
+inline run_records run_jobs(const std::vector<case_spec>& cases, const std::vector<job>& jobs,
+                            unsigned threads, const std::function<void()>& done,
+                            const std::atomic<bool>& stop) {
+  run_records records(cases);
   std::atomic<std::size_t> next{0};
   std::mutex report_mutex;
   std::exception_ptr failure;
@@ -276,8 +340,8 @@ inline std::vector<case_outcome> run_cases(const std::vector<case_spec>& cases, 
         const auto t1 = std::chrono::steady_clock::now();
         run_summary s = summarize(r);
         s.wall_s = std::chrono::duration<double>(t1 - t0).count();
-        summaries[jobs[j].c][static_cast<std::size_t>(jobs[j].i)] = std::move(s);
-        if (jobs[j].i == 0) out[jobs[j].c].first = std::move(r);
+        records.summaries[jobs[j].c][static_cast<std::size_t>(jobs[j].i)] = std::move(s);
+        if (jobs[j].i == 0) records.first[jobs[j].c] = std::move(r);
         const std::lock_guard<std::mutex> lock(report_mutex);
         if (done) done();
       } catch (...) {
@@ -296,9 +360,27 @@ inline std::vector<case_outcome> run_cases(const std::vector<case_spec>& cases, 
   for (std::thread& t : pool) t.join();
   if (failure) std::rethrow_exception(failure);
   if (stop.load()) throw interrupted{};
+  return records;
+}
 
-  for (std::size_t c = 0; c < cases.size(); ++c) out[c].stats = combine(summaries[c]);
+/// The statistics of every case from the records of all its runs (combine, in run order), with
+/// the time series of run 0 where the records hold it.
+inline std::vector<case_outcome> combine_cases(const std::vector<case_spec>& cases,
+                                               run_records&& records) {
+  std::vector<case_outcome> out(cases.size());
+  for (std::size_t c = 0; c < cases.size(); ++c) {
+    out[c].spec = cases[c];
+    out[c].stats = combine(records.summaries[c]);
+    if (records.first[c]) out[c].first = std::move(*records.first[c]);
+  }
   return out;
+}
+
+/// Runs every (case, seed) on `threads` threads and combines them (see run_jobs).
+inline std::vector<case_outcome> run_cases(const std::vector<case_spec>& cases, unsigned threads,
+                                           const std::function<void()>& done,
+                                           const std::atomic<bool>& stop) {
+  return combine_cases(cases, run_jobs(cases, all_jobs(cases), threads, done, stop));
 }
 
 }  // namespace hydrofoil::app

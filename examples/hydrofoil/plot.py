@@ -12,6 +12,9 @@ RESULTS holds the folders of scripts/demo (each optional; a missing one skips it
   fast-log/  FAST with the speed log (added to Figs. 7-9 when present)
   sweep/     --sweep (sweep.png)
   literal/   FAST with --F literal (literal_f.png, against fast/'s coupled run)
+and those of the fault runs (examples/hydrofoil/README.md gives their commands):
+  outage/    FAST with --gnss-outage (gnss_outage.png, against fast/'s fault-free run)
+  jump/, jump-gate/  FAST with --gnss-jump, without and with --gate (gnss_jump.png)
 """
 
 import argparse
@@ -260,9 +263,62 @@ def fig_literal(coupled, literal, out, dpi):
     finish(fig, os.path.join(out, "literal_f.png"), dpi)
 
 
+def fault_windows(folder, key):
+    """The windows (start, end) of summary.json's options[key] (gnss_outages or gnss_jumps)."""
+    path = os.path.join(folder, "summary.json")
+    if not os.path.exists(path):
+        return []
+    return [(w["start_s"], w["start_s"] + w["duration_s"])
+            for w in read_json(path)["options"].get(key, [])]
+
+
+def fig_outage(reference, outage, windows, filt, out, dpi):
+    """The sigmas while the filter coasts through GNSS outages, against the fault-free run."""
+    spec = (("trim_sigma_deg", "trim σ [°]"), ("height_sigma_m", "height σ [m]"),
+            ("sigma_dphi_m", "latitude σ [m]"), ("sigma_dvN_mps", "v_N σ [m/s]"))
+    fig, axes = plt.subplots(len(spec), 1, figsize=(9, 8), sharex=True)
+    for ax, (col, label) in zip(axes, spec):
+        shade_manoeuvres(ax, reference)
+        for k, (a, b) in enumerate(windows):
+            ax.axvspan(a, b, color="#f4b6b6", lw=0, zorder=0,
+                       label="GNSS outage" if k == 0 else None)
+        ax.plot(reference["t_s"], reference[col], color="0.3", lw=1.0, ls="--",
+                label="no outage")
+        ax.plot(outage["t_s"], outage[col], color="C3", lw=1.2, label="with the outages")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    legend_right(axes[0])
+    axes[0].set_title("GNSS outages: the %s filter coasts on the INS and recovers (FAST, one seed)"
+                      % filt)
+    axes[-1].set_xlabel("time [s]")
+    finish(fig, os.path.join(out, "gnss_outage.png"), dpi)
+
+
+def fig_jump(gated, free, windows, filt, out, dpi):
+    """The latitude error through a jump of the position fixes, with and without the NIS gate."""
+    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    for ax, ts, title in ((axes[0], free, "without the gate: the estimate follows the jump"),
+                          (axes[1], gated, "with the NIS gate: the jumped fixes are rejected")):
+        shade_manoeuvres(ax, ts)
+        for k, (a, b) in enumerate(windows):
+            ax.axvspan(a, b, color="#f4b6b6", lw=0, zorder=0,
+                       label="position jump" if k == 0 else None)
+        t, sig = ts["t_s"], ts["sigma_dphi_m"]
+        ax.fill_between(t, [-3 * v for v in sig], [3 * v for v in sig], color="C0", alpha=0.25,
+                        lw=0, label="±3σ")
+        ax.plot(t, ts["err_dphi_m"], "k", lw=0.8, label="latitude error")
+        ax.set(ylabel="latitude error [m]", title=title)
+        ax.grid(alpha=0.3)
+        legend_right(ax)
+    axes[-1].set_xlabel("time [s]")
+    fig.suptitle("GNSS position jump, FAST, one seed, %s filter" % filt, fontsize=11)
+    finish(fig, os.path.join(out, "gnss_jump.png"), dpi)
+
+
 def main(argv):
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("results", help="folder holding fast/, fast-log/, sweep/, literal/")
+    p.add_argument("results", help="folder holding fast/, fast-log/, sweep/, literal/, outage/, "
+                   "jump/, jump-gate/")
     p.add_argument("--out", help="where the PNGs go (default RESULTS/plots)")
     p.add_argument("--filter", default="article", choices=FILTERS,
                    help="whose time series Figs. 4-9 show (default article)")
@@ -290,6 +346,19 @@ def main(argv):
     coupled = timeseries(fast, "article")
     if literal is not None and coupled is not None:
         fig_literal(coupled, literal, out, a.dpi)
+        made += 1
+    outage_dir = os.path.join(a.results, "outage")
+    outage = timeseries(outage_dir, a.filter)
+    reference = timeseries(fast, a.filter)
+    if outage is not None and reference is not None:
+        fig_outage(reference, outage, fault_windows(outage_dir, "gnss_outages"), a.filter, out,
+                   a.dpi)
+        made += 1
+    jump_dir = os.path.join(a.results, "jump-gate")
+    gated = timeseries(jump_dir, a.filter)
+    free = timeseries(os.path.join(a.results, "jump"), a.filter)
+    if gated is not None and free is not None:
+        fig_jump(gated, free, fault_windows(jump_dir, "gnss_jumps"), a.filter, out, a.dpi)
         made += 1
     if made == 0:
         print("plot.py: nothing to plot in %s" % a.results, file=sys.stderr)

@@ -1,9 +1,11 @@
 // SPDX-License-Identifier: MIT
 // What kf-hydrofoil reports: one JSON object per case with every key of spec Part C (angles in
-// degrees, gyro bias in °/h, accelerometer biases in mg) plus per-state consistency and the 360°
-// turn, the sweep.json entries, and the short tables printed against the article's requirements.
+// degrees, gyro bias in °/h, accelerometer biases in mg) plus per-state consistency, the 360°
+// turn and the tally of the 1 Hz updates (GNSS faults, NIS gate), the sweep.json entries, and the
+// short tables printed against the article's requirements.
 #pragma once
 
+#include <cstdint>
 #include <cstdio>
 #include <nlohmann/json.hpp>
 #include <ostream>
@@ -28,6 +30,29 @@ inline requirement_check check_requirements(const case_stats& s) {
 
 /// The CSV file of a case's first run.
 inline std::string timeseries_file(filter_id f) { return "timeseries_" + name(f) + ".csv"; }
+
+/// A count of the Monte Carlo: its total over the runs and the mean per run.
+inline nlohmann::ordered_json count_json(std::int64_t total, int runs) {
+  return {{"total", total},
+          {"per_run", runs > 0 ? static_cast<double>(total) / static_cast<double>(runs) : 0.0}};
+}
+
+inline nlohmann::ordered_json tally_json(const update_tally& t, int runs) {
+  return {{"attempted", count_json(t.attempted, runs)},
+          {"accepted", count_json(t.accepted, runs)},
+          {"rejected_by_gate", count_json(t.rejected, runs)}};
+}
+
+/// The `updates` object of a result: what the 1 Hz updates of its runs did.
+inline nlohmann::ordered_json updates_json(const update_counts& u, int runs) {
+  nlohmann::ordered_json gnss = tally_json(u.gnss, runs);
+  gnss["skipped_by_outage"] = count_json(u.gnss_outage, runs);
+  gnss["jumped"] = count_json(u.gnss_jumped, runs);
+  gnss["jumped_rejected_by_gate"] = count_json(u.gnss_jumped_rejected, runs);
+  return {{"gnss", gnss},
+          {"height_alone", tally_json(u.height, runs)},
+          {"speed_log", tally_json(u.speed_log, runs)}};
+}
 
 /// One result object of summary.json (Part C keys first, then the extras).
 inline nlohmann::ordered_json case_json(const case_outcome& c, bool with_timeseries) {
@@ -90,6 +115,7 @@ inline nlohmann::ordered_json case_json(const case_outcome& c, bool with_timeser
                    {"rms_trim_deg", s.turn3_rms_trim / deg},
                    {"max_abs_trim_error_deg", s.turn3_max_abs_trim / deg},
                    {"nees_trim", s.turn3_nees_trim}};
+  j["updates"] = updates_json(s.updates, s.runs);
   if (with_timeseries) j["timeseries"] = timeseries_file(c.spec.filter);
   return j;
 }
@@ -150,6 +176,25 @@ inline void print_cases(std::ostream& os, const std::vector<case_outcome>& cases
   os << "required   |" << fixed(required_trim_deg, 6, 3) << "               |"
      << fixed(required_height_m, 6, 3) << "               |" << fixed(required_aoa_deg, 6, 3)
      << "               | (1 sigma)\n";
+}
+
+/// The 1 Hz updates per run (the mean over the runs), one row per case: printed when a fault or
+/// the gate is on.
+inline void print_updates(std::ostream& os, const std::vector<case_outcome>& cases) {
+  os << "1 Hz updates per run (mean over the runs): GNSS fixes attempted, accepted, rejected by "
+        "the gate (of them jumped), skipped by an outage; height pseudo-measurement alone\n";
+  os << "filter     |  attempted  accepted  rejected  (jumped)   outage |  height  rejected\n";
+  for (const case_outcome& c : cases) {
+    const update_counts& u = c.stats.updates;
+    const double n = c.stats.runs > 0 ? c.stats.runs : 1;
+    auto cell = [&](std::int64_t v, int width) {
+      return fixed(static_cast<double>(v) / n, width, 1);
+    };
+    os << padded(name(c.spec.filter), 11) << '|' << cell(u.gnss.attempted, 11)
+       << cell(u.gnss.accepted, 10) << cell(u.gnss.rejected, 10) << "  ("
+       << cell(u.gnss_jumped_rejected, 6) << ")" << cell(u.gnss_outage, 9) << " |"
+       << cell(u.height.attempted, 8) << cell(u.height.rejected, 10) << '\n';
+  }
 }
 
 /// The sweep table: sigma at cruise against speed, without and with the log, per filter.

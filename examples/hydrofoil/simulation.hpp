@@ -1,16 +1,19 @@
 // SPDX-License-Identifier: MIT
 // One run of spec Part B end to end with one seed: truth, sensors, nominal algorithm and the
 // article filter; recorded at the 1 Hz epochs after the update (truth, estimate and sigma of trim,
-// height, AoA and every state, bias estimates, P_ii/P_ii(0)). Plain data out, no I/O.
+// height, AoA and every state, bias estimates, P_ii/P_ii(0)), with the tally of the updates
+// (GNSS faults and the NIS gate: faults.hpp). Plain data out, no I/O.
 #pragma once
 
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "hydrofoil/article_filter.hpp"
 #include "hydrofoil/error_model.hpp"
+#include "hydrofoil/faults.hpp"
 #include "hydrofoil/nominal.hpp"
 #include "hydrofoil/scenario.hpp"
 #include "hydrofoil/sensors.hpp"
@@ -29,6 +32,9 @@ struct run_options {
   bool speed_log = false;
   double sigma_hm = 0.2;  ///< height pseudo-measurement sigma [m]
   double t_end = T_end;   ///< last epoch [s] (whole seconds)
+  gnss_faults faults;     ///< GNSS outages and position jumps (none: the fault-free run)
+  /// NIS gate of every update: 0 (off) or p in (0, 1), kf::filter_options::gate_probability.
+  double gate_probability = 0;
 };
 
 /// One 1 Hz epoch, after the update and the feedback. Angles in rad, SI units.
@@ -51,7 +57,12 @@ struct epoch {
 struct run_result {
   run_options options;
   std::vector<epoch> epochs;
+  update_counts updates;  ///< what the 1 Hz updates did
 };
+
+/// The 1 Hz epoch of IMU sample k (a multiple of steps_per_epoch), in whole seconds: the time the
+/// fault windows are compared with.
+inline double epoch_time(int k) { return static_cast<double>(k / steps_per_epoch); }
 
 /// The linearization point of the truth sample (true rates and true specific force).
 inline linearization_point truth_point(const truth_sample& s) {
@@ -134,7 +145,7 @@ inline run_result simulate(const run_options& o) {
   model.F_variant = o.F_variant;
   model.sigma_hm = o.sigma_hm;
   const linearization_point p0 = along_truth ? truth_point(truth.sample()) : nav.state().point();
-  article_filter filter(model, model.P0(p0.psi, p0.theta, p0.phi, o.p0));
+  article_filter filter(model, model.P0(p0.psi, p0.theta, p0.phi, o.p0), o.gate_probability);
 
   auto point = [&] { return along_truth ? truth_point(truth.sample()) : nav.state().point(); };
   const int last = run_world::last_step(o);
@@ -148,12 +159,30 @@ inline run_result simulate(const run_options& o) {
     if (k % steps_per_block == 0) filter.propagate(point());
     if (k % steps_per_epoch != 0) continue;
 
-    const kf::vector<5> z = gnss_innovation(nav.state(), instruments.gnss(ts));
+    // The fix (drawn every epoch, so that the noise does not depend on the faults), the log,
+    // then one update: GNSS + height (+ log); without a fix, or when the gate rejected it, the
+    // height pseudo-measurement (+ log) on its own.
+    const double t = epoch_time(k);
+    const std::optional<gnss_sample> fix = o.faults.deliver(t, instruments.gnss(ts));
+    const std::optional<double> z_log =
+        o.speed_log ? std::optional<double>(log_innovation(nav.state(), instruments.speed_log(ts)))
+                    : std::nullopt;
     const linearization_point p = point();
-    const article_filter::estimate x =
-        o.speed_log ? filter.update(z, log_innovation(nav.state(), instruments.speed_log(ts)), p)
-                    : filter.update(z, p);
-    nav.feedback(x.x, x.dtheta_total);
+    article_filter::estimate x;
+    x.accepted = false;
+    if (fix) {
+      const kf::vector<5> z = gnss_innovation(nav.state(), *fix);
+      x = z_log ? filter.update(z, *z_log, p) : filter.update(z, p);
+      out.updates.add_gnss(x.accepted, o.faults.jumped(t));
+    } else {
+      ++out.updates.gnss_outage;
+    }
+    if (!x.accepted) {
+      const double z_h = nav.state().h - 0.0;
+      x = z_log ? filter.update_height(z_h, *z_log, p) : filter.update_height(z_h, p);
+      out.updates.height.add(x.accepted);
+    }
+    if (x.accepted) nav.feedback(x.x, x.dtheta_total);
 
     // Record after the feedback: the estimate is the corrected nominal, P the posterior.
     const nominal_state& s = nav.state();

@@ -13,8 +13,11 @@
 // Kalman filter's P; a gain can also be given, to budget a suboptimal filter.
 #pragma once
 
+#include <Eigen/Cholesky>
+#include <algorithm>
 #include <concepts>
 #include <cstddef>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -260,7 +263,17 @@ class error_budget {
   static void check_psd(const covariance& Q, const char* who, const char* what,
                         const std::string& name) {
     covariance L;
-    if (!Q.allFinite() || !detail::plausible_covariance(Q) || !detail::psd_cholesky(Q, L))
+    bool psd = Q.allFinite() && detail::plausible_covariance(Q);
+    if (psd && !detail::psd_cholesky(Q, L)) {
+      // A semi-definite block of low rank (one noise driving a few states through F) can defeat
+      // the unpivoted factorisation by rounding alone; the pivoted LDLᵀ decides then.
+      const Eigen::LDLT<covariance> ldlt(Q);
+      const Scalar tol = Scalar(4 * N) * std::numeric_limits<Scalar>::epsilon() *
+                         std::max(Q.diagonal().maxCoeff(), Scalar(0));
+      // (Eigen flags any pivot below zero as a numerical issue; rounding-level ones are fine.)
+      psd = ldlt.vectorD().allFinite() && (ldlt.vectorD().array() >= -tol).all();
+    }
+    if (!psd)
       throw std::invalid_argument(std::string(who) + ": " + what + " '" + name +
                                   "' is not finite and symmetric positive semi-definite");
   }

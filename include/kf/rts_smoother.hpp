@@ -156,8 +156,8 @@ class backward_step {
   status linearized_step(const estimate& filtered, const prediction<Filter>& t,
                          const estimate& next, estimate& out) const {
     const state& x = filtered.x();
-    const auto [x_pred, F] = linearize_f(model_, x, t.u, t.dt);
-    const covariance Q = call_Q(model_, x, t.u, t.dt);
+    // The model's joint linearize when it has one (the filter's own predict used it too).
+    const auto [x_pred, F, Q] = linearize_step(model_, x, t.u, t.dt);
     if (!x_pred.allFinite() || !F.allFinite() || !Q.allFinite()) return status::non_finite_model;
     if constexpr (square_root) {
       const auto sqrt_Q = psd_square_root(Q);

@@ -28,7 +28,7 @@ enum class sr_update_form {
   /// S⁺ from the QR of [√Wcᵢ (χᵢ ⊟ x − K (Zᵢ ⊖ ẑ)), K √R]ᵀ (the Joseph form as an array): the
   /// posterior is a sum of squares, so it needs no downdate by K Syy and stays accurate when the
   /// update removes nearly all of P in some direction (the default: on Dyer–McReynolds it keeps
-  /// P to 5·10⁻⁸ at δ = 10⁻⁹, where the downdate form fails from δ = 10⁻⁸ on).
+  /// P to 5·10⁻⁸ at δ = 10⁻⁹, where the downdate form fails from δ ≈ 10⁻⁸–10⁻⁹ on).
   joseph,
   /// S⁺ = cholupdate(S, K Syy, −1), one rank-one downdate per measurement component
   /// (van der Merwe & Wan 2001, the measurement update of the SR-UKF). Cheaper for M ≪ N, but a

@@ -18,7 +18,7 @@
 namespace kf::detail {
 
 /// How a product with R result rows is best evaluated for this scalar and SIMD width.
-enum class product_kernel { eigen, lazy, padded };
+enum class product_kernel { eigen, padded };
 
 template <class Scalar, int R, int K>
 constexpr product_kernel choose_kernel() {
@@ -26,11 +26,10 @@ constexpr product_kernel choose_kernel() {
     return product_kernel::eigen;
   } else {
     constexpr int width = Eigen::internal::packet_traits<Scalar>::size;
-    constexpr int padded = (R + width - 1) / width * width;
-    // Large or already aligned sizes: Eigen's blocked GEMM is at its best there.
-    if (R > 24 || K > 32 || (R % width == 0 && R >= 8)) return product_kernel::eigen;
-    // Padding more than doubles the work (2 rows in 8-wide vectors): plain coefficient sums.
-    if (padded > 2 * R) return product_kernel::lazy;
+    // Small sizes (Eigen's own coefficient-wise product is already right for them), large or
+    // already aligned ones (its blocked GEMM is at its best there): Eigen's product.
+    // From 8 rows up, padding at most doubles the rows, and each column becomes whole vectors.
+    if (R < 8 || R > 24 || K > 32 || R % width == 0) return product_kernel::eigen;
     return product_kernel::padded;
   }
 }
@@ -52,8 +51,6 @@ matrix<R, C, Scalar> product(const matrix<R, K, Scalar>& A, const matrix<K, C, S
   constexpr product_kernel kernel = choose_kernel<Scalar, R, K>();
   if constexpr (kernel == product_kernel::eigen) {
     return A * B;
-  } else if constexpr (kernel == product_kernel::lazy) {
-    return A.lazyProduct(B);
   } else {
     const auto AB = padded_rows(A).lazyProduct(B).eval();
     return AB.template topRows<R>();
@@ -66,9 +63,6 @@ matrix<R, R, Scalar> sandwich(const matrix<R, C, Scalar>& A, const matrix<C, C, 
   constexpr product_kernel kernel = choose_kernel<Scalar, R, C>();
   if constexpr (kernel == product_kernel::eigen) {
     return A * B * A.transpose();
-  } else if constexpr (kernel == product_kernel::lazy) {
-    const matrix<R, C, Scalar> AB = A.lazyProduct(B);
-    return AB.lazyProduct(A.transpose());
   } else {
     const auto AB = padded_rows(A).lazyProduct(B).eval();
     const auto ABAt = AB.lazyProduct(A.transpose()).eval();
