@@ -272,19 +272,21 @@ def render(results, doc, images):
     fm = cpu(m, "native", "model/f")
     tp = cpu(m, "native", "predict/textbook_ekf")
     if lin and kp and fm and tp:
+        budget_algebra = 0.4 * tp - lin
         w("**What bounds them.** A kf EKF predict on the hydrofoil is "
-          f"{fmt_time(kp)}, of which the model's joint f, F and Q take {fmt_time(lin)} "
+          f"{fmt_time(kp)}: the model's joint f, F and Q take {fmt_time(lin)} "
           f"({lin / kp:.0%}) and kf's own algebra, checks included, {fmt_time(kp - lin)}. The "
-          f"textbook predict is {fmt_time(tp)}; the part that a filter can change is the algebra, "
-          f"so at this model cost no filter can be 0.4× the textbook: even with free algebra "
-          f"the ratio would be {lin / tp:.2f}×. The model is the nominal algorithm of the spec at "
-          "100 Hz: a fixed-point roll at the block start and about 19 calls of libm's sin, cos "
-          f"and asin per step; f alone is {fmt_time(fm)}. The levers left are in the model, not "
-          "the filter: vectorised transcendental functions (the 4 angles of a step evaluated "
-          "together), and for the unscented filters the model evaluated over all 27 sigma points "
-          "at once (27 × f is the UKF predict). The SR-EKF's time update is a 26 × 13 Householder "
-          "QR whose 13 reflections are sequential; it could use the model's square root of Q "
-          "instead of factoring Q every step.")
+          f"textbook predict is {fmt_time(tp)}, so 0.4× of it leaves "
+          + (f"{fmt_time(budget_algebra)} for the algebra once the model is paid"
+             if budget_algebra > 0 else "nothing for the algebra once the model is paid")
+          + f" (the flop floor of F P Fᵀ + Q alone is about 80 ns). The model is the nominal "
+          "algorithm of the spec at 100 Hz: a fixed-point roll at the block start and about 19 "
+          f"calls of libm's sin, cos and asin per step; f alone is {fmt_time(fm)}. The levers "
+          "left are mostly in the model: vectorised transcendental functions (the angles of a "
+          "step evaluated together), and for the unscented filters the model evaluated over all "
+          "27 sigma points at once (27 × f is most of the UKF predict). The SR-EKF's time update "
+          "is a 26 × 13 Householder QR whose 13 reflections are sequential; it could also take a "
+          "model's square root of Q instead of factoring Q every step.")
         w("")
     w("Heap allocations per duty cycle (counted by interposing `malloc` in the benchmark binary):")
     w("")

@@ -188,8 +188,7 @@ def e2e(app):
             check(list(csv.reader(f)) == rows, "--threads 1 and 2 give different CSVs")
 
         # --budget: budget.json splits the trim, height and AoA variance at the end of cruise
-        # into sources whose shares sum to 1; its totals are the covariance along the truth, close
-        # to the Monte Carlo filter's sigma (same model, linearised on the estimate instead).
+        # into sources whose shares sum to 1.
         c = os.path.join(tmp, "c")
         rc, out, err = run(app, args + ["--budget", "--out", c])
         check(rc == 0, "--budget: exit code %d, stderr %r" % (rc, err))
@@ -204,10 +203,9 @@ def e2e(app):
         for o in budget["outputs"]:
             shares = sum(src["share"] for src in o["sources"])
             check(abs(shares - 1) < 1e-9, "%s: shares sum to %r" % (o["name"], shares))
-        sigma_trim = budget["outputs"][0]["sigma"]
-        check(abs(sigma_trim / r["sigma_trim_deg_cruise"] - 1) < 0.2,
-              "budget trim sigma %r far from the filter's %r" % (sigma_trim,
-                                                                 r["sigma_trim_deg_cruise"]))
+        # (That its totals are the article filter's P along the truth is hydrofoil_test's.)
+        for o in budget["outputs"]:
+            check(0 < o["sigma"] < 1, "%s: budget sigma %r out of (0, 1)" % (o["name"], o["sigma"]))
         rc, out, err = run(app, args + ["--budget", "--shard", "0/2", "--out", c + "x"])
         check(rc == 2 and "--budget" in err, "--budget with --shard: exit %d, %r" % (rc, err))
         check(not os.path.exists(c + "x"), "--budget with --shard created its folder")
