@@ -2,54 +2,19 @@
 // No heap inside predict and update: Eigen's own allocations are trapped with
 // EIGEN_RUNTIME_NO_MALLOC (its check is an eigen_assert, re-routed here so that it counts in
 // Release builds too), and every other allocation by a counting global operator new.
-#include <atomic>
-#include <cstdlib>
-#include <new>
-
-namespace {
-std::atomic<long> eigen_malloc_violations{0};
-std::atomic<long> operator_new_calls{0};
-}  // namespace
-
-// Must precede every Eigen include of this translation unit.
-#define EIGEN_RUNTIME_NO_MALLOC
-#define eigen_assert(x)                                                        \
-  do {                                                                         \
-    if (!(x)) eigen_malloc_violations.fetch_add(1, std::memory_order_relaxed); \
-  } while (false)
+// clang-format off: it must precede every Eigen include
+#include "support/heap_accounting.hpp"
+// clang-format on
 
 #include <kf/kf.hpp>
 
 #include "support/eigen_doctest.hpp"
 #include "support/linear_models.hpp"
 
-void* operator new(std::size_t size) {
-  operator_new_calls.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+using kf::testing::heap_guard;
+using kf::testing::operator_new_calls;
 
 namespace {
-
-/// Counts allocations of both kinds over a scope in which Eigen may not allocate.
-class heap_guard {
- public:
-  heap_guard() : before_(operator_new_calls.load()), eigen_before_(eigen_malloc_violations.load()) {
-    Eigen::internal::set_is_malloc_allowed(false);
-  }
-  ~heap_guard() { Eigen::internal::set_is_malloc_allowed(true); }
-  heap_guard(const heap_guard&) = delete;
-  heap_guard& operator=(const heap_guard&) = delete;
-  long allocations() const {
-    return (operator_new_calls.load() - before_) + (eigen_malloc_violations.load() - eigen_before_);
-  }
-
- private:
-  long before_;
-  long eigen_before_;
-};
 
 // A 13-state nonlinear model of the hydrofoil's size, with a template f and h so the EKFs use
 // automatic differentiation (the dual numbers must stay on the stack too).

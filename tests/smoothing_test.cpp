@@ -4,23 +4,9 @@
 // fixed-lag smoother equals the full smoother on the data up to each step; smoothing never
 // increases the covariance on a nonlinear model; bad input gets a typed status; the fixed-lag
 // smoother's step never touches the heap; and the example of docs/smoothing.md.
-#include <atomic>
-#include <cstdlib>
-#include <new>
-
-namespace {
-std::atomic<long> eigen_malloc_violations{0};
-std::atomic<long> operator_new_calls{0};
-}  // namespace
-
-// The heap instrumentation of tests/no_heap_test.cpp: it must precede every Eigen include. Eigen's
-// own allocations are trapped with EIGEN_RUNTIME_NO_MALLOC (its check is an eigen_assert,
-// re-routed here so that it counts in Release builds too), every other one by operator new.
-#define EIGEN_RUNTIME_NO_MALLOC
-#define eigen_assert(x)                                                        \
-  do {                                                                         \
-    if (!(x)) eigen_malloc_violations.fetch_add(1, std::memory_order_relaxed); \
-  } while (false)
+// clang-format off: it must precede every Eigen include
+#include "support/heap_accounting.hpp"
+// clang-format on
 
 #include <Eigen/Dense>
 #include <algorithm>
@@ -34,16 +20,6 @@ std::atomic<long> operator_new_calls{0};
 #include <vector>
 
 #include "support/filter_variants.hpp"
-
-// Out of line, so that g++ does not see the malloc and free inside them where it inlines a
-// container's new and delete (-Wmismatched-new-delete).
-[[gnu::noinline]] void* operator new(std::size_t size) {
-  operator_new_calls.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-[[gnu::noinline]] void operator delete(void* p) noexcept { std::free(p); }
-[[gnu::noinline]] void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 using namespace kf::testing;
 
@@ -348,26 +324,6 @@ void check_same(const kf::gaussian_estimate<Filter>& a, const kf::gaussian_estim
   CHECK(near(a.x(), b.x(), 0, same_arithmetic_rel_tol));
   CHECK(near(a.stored(), b.stored(), 0, same_arithmetic_rel_tol));
 }
-
-// ---------------------------------------------------------------------------------------------
-// Heap accounting (as in tests/no_heap_test.cpp).
-
-class heap_guard {
- public:
-  heap_guard() : before_(operator_new_calls.load()), eigen_before_(eigen_malloc_violations.load()) {
-    Eigen::internal::set_is_malloc_allowed(false);
-  }
-  ~heap_guard() { Eigen::internal::set_is_malloc_allowed(true); }
-  heap_guard(const heap_guard&) = delete;
-  heap_guard& operator=(const heap_guard&) = delete;
-  long allocations() const {
-    return (operator_new_calls.load() - before_) + (eigen_malloc_violations.load() - eigen_before_);
-  }
-
- private:
-  long before_;
-  long eigen_before_;
-};
 
 }  // namespace
 
