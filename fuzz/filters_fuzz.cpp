@@ -19,10 +19,10 @@
 //   `gated` only with a gate, `ill_conditioned` only with a positive min_innovation_rcond.
 //
 // A violated invariant prints its line and calls __builtin_trap(), which libFuzzer reports as a
-// crash with the input; the address and undefined-behaviour sanitizers catch the rest. The open
-// findings of fuzz/regressions/README.md are recognised precisely and tolerated, so that the
-// fuzzer looks for new ones; KF_FUZZ_STRICT=1 in the environment makes them fail too, and
-// KF_FUZZ_TRACE=1 prints every call with its status, x and P (the replay of an input).
+// crash with the input; the address and undefined-behaviour sanitizers catch the rest.
+// KF_FUZZ_TRACE=1 in the environment prints every call with its status, x and P (the replay of an
+// input). The seeds fuzz/corpus/filters_fuzz/finding_* are the inputs of the seven library defects
+// this target found (docs/fuzzing.md); every run replays them first.
 //
 // Two models keep the instantiations few: a linear constant-velocity model (analytic F, one
 // template h and one analytic H with a full R) and a damped pendulum with a torque input, a
@@ -132,8 +132,6 @@ void require(bool condition, int line = __builtin_LINE()) {
 
 /// KF_FUZZ_TRACE set in the environment: every call is printed (the replay of a crash input).
 const bool tracing = std::getenv("KF_FUZZ_TRACE") != nullptr;
-/// KF_FUZZ_STRICT set: the known open findings (fuzz/regressions/README.md) fail too.
-const bool strict = std::getenv("KF_FUZZ_STRICT") != nullptr;
 
 template <class Derived>
 void trace_values(const char* label, const Eigen::MatrixBase<Derived>& A) {
@@ -374,8 +372,14 @@ struct start {
     if (flags & 32) scheme = kf::merwe_scaled{in.real(), in.real(), in.real()};
     const double g = options.gate_probability, rc = options.min_innovation_rcond;
     options_valid = (g == 0 || (g > 0 && g < 1)) && (rc >= 0 && rc < 1);
+    // In range, and with weights that are finite numbers: α²(N + κ) may underflow (α = 1e-200)
+    // or be so small that 1/(α²(N + κ)) overflows.
+    const double n_plus_lambda = scheme.alpha * scheme.alpha * (2 + scheme.kappa);
+    const double Wm0 = (n_plus_lambda - 2) / n_plus_lambda;
     scheme_valid = scheme.alpha > 0 && scheme.alpha <= 1 && std::isfinite(scheme.beta) &&
-                   scheme.beta >= 0 && std::isfinite(scheme.kappa) && 2 + scheme.kappa > 0;
+                   scheme.beta >= 0 && std::isfinite(scheme.kappa) && 2 + scheme.kappa > 0 &&
+                   n_plus_lambda > 0 && std::isfinite(Wm0) && std::isfinite(0.5 / n_plus_lambda) &&
+                   std::isfinite(Wm0 + 1 - scheme.alpha * scheme.alpha + scheme.beta);
   }
 };
 
@@ -407,58 +411,27 @@ struct snapshot {
   }
 };
 
+/// After an accepted step: x finite, P finite and symmetric with a positive diagonal, and for the
+/// square-root filters a finite lower-triangular factor with a positive diagonal.
 template <class Filter>
-constexpr bool is_sr_ekf = false;
-template <class Process>
-constexpr bool is_sr_ekf<kf::sr_ekf<Process>> = true;
-
-template <class Filter>
-constexpr bool is_ekf = false;
-template <class Process>
-constexpr bool is_ekf<kf::ekf<Process>> = true;
-
-/// What an accepted step left: a state within the contract, or one reached through a known open
-/// finding of fuzz/regressions/README.md (tolerated unless KF_FUZZ_STRICT), after which the
-/// program stops for that filter: its later steps would only meet the same finding again.
-enum class outcome { sound, known_finding };
-
-/// After an accepted step: x finite; P (and S) as the contract says. kf::sr_ekf promises a factor
-/// with a non-negative diagonal, kf::sr_ukf a positive one; the conventional filters a P with a
-/// positive diagonal (which kf::ekf's update and kf::ukf's Cholesky factor check). kf::ekf's
-/// predict checks P = F P Fᵀ + Q for finiteness only, so from a nearly singular P the rounding of
-/// the product can leave a zero or negative variance (known finding ekf-predict-variance,
-/// `after_predict`). The square-root
-/// filters check S, not P = S Sᵀ, which overflows once an entry of S passes √(DBL_MAX / 2) ≈
-/// 9.5e153 (known finding sr-P-overflow; the conventional filters reject such a step).
-template <class Filter>
-outcome check_state(const Filter& f, bool after_predict) {
+void check_state(const Filter& f) {
   require(all_finite(f.x()));
   const kf::matrix<2, 2> P = f.P();
+  require(all_finite(P));
   if constexpr (is_square_root<Filter>) {
     const kf::matrix<2, 2>& S = f.sqrt_P();
     require(all_finite(S));
     require(S(0, 1) == 0.0);
-    require(S(0, 0) >= 0.0 && S(1, 1) >= 0.0);
-    // A zero pivot of kf::sr_ekf's factor is within its contract (P is then singular); with
-    // KF_FUZZ_STRICT it is held to a positive pivot as kf::sr_ukf is (sr-ekf-zero-pivot).
-    if (!is_sr_ekf<Filter> || strict) require(S(0, 0) > 0.0 && S(1, 1) > 0.0);
-    if (!all_finite(P)) {
-      require(!strict && !(S.cwiseAbs().maxCoeff() < 9e153));
-      return outcome::known_finding;
-    }
+    require(S(0, 0) > 0.0 && S(1, 1) > 0.0);
     // S Sᵀ is symmetric up to the rounding of its two off-diagonal dot products, and its diagonal
     // is positive where S's pivot is, unless the square of the pivot underflows.
     const double tol = 4 * std::numeric_limits<double>::epsilon() *
                        (std::abs(S(1, 0) * S(0, 0)) + std::abs(S(1, 1) * S(0, 1)));
     require(std::abs(P(0, 1) - P(1, 0)) <= tol);
     for (int i = 0; i < 2; ++i) require(P(i, i) >= 0.0 && (S(i, i) < 1e-154 || P(i, i) > 0.0));
-    return outcome::sound;
   } else {
-    require(all_finite(P));
     require(P(0, 1) == P(1, 0));
-    if (P(0, 0) > 0.0 && P(1, 1) > 0.0) return outcome::sound;
-    require(is_ekf<Filter> && after_predict && !strict);
-    return outcome::known_finding;
+    require(P(0, 0) > 0.0 && P(1, 1) > 0.0);
   }
 }
 
@@ -470,7 +443,7 @@ void check_rejection_reason(kf::status s, const kf::filter_options& o) {
 }
 
 template <class Filter, class Input>
-outcome checked_predict(Filter& f, const Input& u, double dt) {
+void checked_predict(Filter& f, const Input& u, double dt) {
   const snapshot<Filter> before(f);
   kf::predict_result r;
   if constexpr (std::is_same_v<Input, kf::no_input>)
@@ -489,14 +462,14 @@ outcome checked_predict(Filter& f, const Input& u, double dt) {
   if (r.status != kf::status::accepted) {
     check_rejection_reason(r.status, f.options());
     require(before.unchanged(f));
-    return outcome::sound;
+    return;
   }
-  return check_state(f, true);
+  check_state(f);
 }
 
 template <class Filter, class Measurement>
-outcome checked_update(Filter& f, const Measurement& model,
-                       const typename Measurement::measurement& z) {
+void checked_update(Filter& f, const Measurement& model,
+                    const typename Measurement::measurement& z) {
   const snapshot<Filter> before(f);
   const auto r = f.update(model, z);
   if (tracing) {
@@ -509,27 +482,16 @@ outcome checked_update(Filter& f, const Measurement& model,
   if (r.status != kf::status::accepted) {
     check_rejection_reason(r.status, f.options());
     require(before.unchanged(f));
-    return outcome::sound;
+    return;
   }
-  const outcome o = check_state(f, false);
+  check_state(f);
   require(all_finite(r.innovation));
-  if (!all_finite(r.innovation_covariance)) {
-    // The square-root filters report S_y = √S_y √S_yᵀ from a finite factor, which overflows
-    // like P once the factor passes √(DBL_MAX / 2); there kf's Householder triangularisation
-    // overflows too and returns a wrong factor (known finding sr-householder-overflow).
-    require(is_square_root<Filter> && !strict);
-    return outcome::known_finding;
-  }
+  require(all_finite(r.innovation_covariance));
   for (int i = 0; i < r.innovation_covariance.rows(); ++i)
     require(r.innovation_covariance(i, i) > 0);
-  // The NIS is +Inf, not NaN, when a finite innovation is too large to square. The conventional
-  // filters compute it from the innovation scaled by 1/√S_ii, and once that overflows to ±Inf
-  // the forward substitution multiplies it by a zero of the factor: NaN (known finding
-  // ekf-nis-nan; the state itself is sound).
-  const bool scaled_overflows =
-      !all_finite(r.innovation.cwiseQuotient(r.innovation_covariance.diagonal().cwiseSqrt()));
-  require(r.nis >= 0 || (std::isnan(r.nis) && scaled_overflows && !strict));
-  return o;
+  // The NIS of an accepted update is a number (+Inf when a finite innovation is too large to
+  // square), never NaN: NaN is reserved for an S that could not be factored.
+  require(r.nis >= 0);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -547,27 +509,26 @@ template <class Filter, class System>
 void run_steps(Filter& filter, System system, byte_source in) {
   for (int step = 0; step < 64 && !in.empty(); ++step) {
     const unsigned op = in.byte();
-    outcome o = outcome::sound;
     switch (op % 6) {
       case 0:
       case 1: {
         const auto u = input_for<System>(in);
-        o = checked_predict(filter, u, in.magnitude());
+        checked_predict(filter, u, in.magnitude());
         break;
       }
       case 2: {  // the first measurement, absolute
-        o = checked_update(filter, system.first, kf::vector<1>{in.real()});
+        checked_update(filter, system.first, kf::vector<1>{in.real()});
         break;
       }
       case 3: {  // the first measurement, near the prediction
         const kf::vector<1> zhat = system.first.h(filter.x());
-        o = checked_update(filter, system.first, kf::vector<1>{zhat[0] + in.real()});
+        checked_update(filter, system.first, kf::vector<1>{zhat[0] + in.real()});
         break;
       }
       case 4: {  // the second measurement, absolute (op & 8 clear) or near the prediction
         kf::vector<2> z{in.real(), in.real()};
         if (op & 8) z += system.second.h(filter.x());
-        o = checked_update(filter, system.second, z);
+        checked_update(filter, system.second, z);
         break;
       }
       default: {  // a model parameter changes; the filter's copy of the process model too
@@ -578,10 +539,6 @@ void run_steps(Filter& filter, System system, byte_source in) {
         if (tracing) std::fprintf(stderr, "parameter %u = %.17g\n", which, v);
         break;
       }
-    }
-    if (o == outcome::known_finding) {
-      if (tracing) std::fprintf(stderr, "stop: a known finding (fuzz/regressions/README.md)\n");
-      return;
     }
   }
 }
@@ -611,12 +568,10 @@ void run_filter(const char* name, const System& system, const start& s, const by
   require(!must_reject);
   require(bitwise_equal(filter->x(), s.x0));
   if constexpr (requires { filter->weights(); }) {
-    // A scheme that passed validation has finite weights. kf::merwe_scaled accepts an α so
-    // small that α²(N + κ) underflows to 0 and its weights are ±Inf; every step of such a filter
-    // is then rejected (checked with KF_FUZZ_STRICT only;
-    // fuzz/regressions/filters_fuzz/merwe-tiny-alpha).
+    // A scheme that passed validation has finite weights (α = 1e-200 makes α²(N + κ) underflow
+    // and must be rejected by the constructor).
     const auto& w = filter->weights();
-    if (strict) require(all_finite(w.Wm) && all_finite(w.Wc) && std::isfinite(w.gamma));
+    require(all_finite(w.Wm) && all_finite(w.Wc) && std::isfinite(w.gamma));
   }
   run_steps(*filter, system, steps);
 }

@@ -25,6 +25,11 @@ foreach(source ${test_sources})
   kf_add_test(${name} ${source})
 endforeach()
 
+# The bad-input matrix test compares its outcomes with the table of docs/robustness.md.
+if(TARGET filters_robustness_test)
+  target_compile_definitions(filters_robustness_test PRIVATE KF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
+
 # kf/consistency.hpp needs Boost.Math's headers; kf::kf itself does not depend on Boost, so only
 # the test of the analysis tools finds and links it.
 if(TARGET analysis_test)

@@ -1,11 +1,17 @@
 // SPDX-License-Identifier: MIT
-// Every variant on the Dyer–McReynolds ill-conditioned update, and against bad input: a typed
-// status that leaves x and P bitwise unchanged, errors at construction, the NIS gate, sequential
-// scalar updates.
+// Every variant on the Dyer–McReynolds ill-conditioned update; the bad-input matrix of
+// docs/robustness.md (a typed status that leaves x and P bitwise unchanged, errors at
+// construction); reset; the NIS gate; sequential scalar updates.
 #include <cmath>
+#include <fstream>
+#include <iterator>
 #include <kf/kf.hpp>
 #include <limits>
 #include <numbers>
+#include <string>
+#include <string_view>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "support/filter_variants.hpp"
@@ -93,29 +99,346 @@ TEST_CASE_TEMPLATE(
 }
 
 // ---------------------------------------------------------------------------------------------
-// Bad input: a typed status, and the filter bitwise untouched.
+// The bad-input matrix (docs/robustness.md): every kind of bad input, bad model output and
+// numerical breakdown, against each filter. Each case gets a typed status or, at construction,
+// std::invalid_argument; whatever is not accepted leaves x and P bitwise unchanged. The outcomes
+// are rendered as the table of docs/robustness.md and compared with it, so the page is the
+// specification and this test proves it.
 
 namespace {
 
-struct nan_measurement {
-  using state = kf::vector<2>;
-  using measurement = kf::vector<1>;
-  template <class T>
-  kf::vector<1, T> h(const kf::vector<2, T>& x) const {
-    return kf::vector<1, T>{x[0] * std::numeric_limits<double>::quiet_NaN()};
-  }
-  kf::matrix<1, 1> R(const state&) const { return kf::matrix<1, 1>{{1.0}}; }
+constexpr double not_a_number = std::numeric_limits<double>::quiet_NaN();
+constexpr double infinity = std::numeric_limits<double>::infinity();
+
+/// What a faulty model does wrong; `none` is a correct model.
+enum class fault {
+  none,
+  f_nan,           ///< f returns NaN
+  f_overflow,      ///< f scales the state by 1e200, so F P Fᵀ overflows
+  collapse,        ///< f maps every state to the origin and Q = 0: P⁻ = 0
+  Q_nan,           ///< Q holds a NaN
+  Q_asymmetric,    ///< Q₀₁ ≠ Q₁₀
+  Q_indefinite,    ///< Q symmetric with a negative eigenvalue
+  h_nan,           ///< h returns NaN
+  R_nan,           ///< R holds a NaN
+  R_asymmetric,    ///< R₀₁ ≠ R₁₀
+  R_indefinite,    ///< R symmetric with a negative eigenvalue
+  R_zero,          ///< R = 0
+  R_near_perfect,  ///< R = 1e-30 I next to P ≈ I: the posterior variance is 1e-30 of the prior
 };
 
-struct indefinite_noise {
+/// Constant velocity driven by an acceleration input u, with a fault switched on at run time (one
+/// model type, so each filter is instantiated once). f is a template: the EKFs differentiate it.
+struct faulty_process {
+  using state = kf::vector<2>;
+  using input = double;
+  fault kind = fault::none;
+
+  template <class T>
+  kf::vector<2, T> f(const kf::vector<2, T>& x, const input& u, double dt) const {
+    if (kind == fault::f_nan) return {x[0] * not_a_number, x[1]};
+    if (kind == fault::f_overflow) return {1e200 * x[0], 1e200 * x[1]};
+    if (kind == fault::collapse) return {0.0 * x[0], 0.0 * x[1]};
+    return {x[0] + dt * x[1] + 0.5 * dt * dt * u, x[1] + dt * u};
+  }
+  kf::matrix<2, 2> Q(const state&, const input&, double dt) const {
+    const double q = 0.1;
+    kf::matrix<2, 2> Q = q * kf::matrix<2, 2>{{dt * dt * dt / 3, dt * dt / 2}, {dt * dt / 2, dt}};
+    if (kind == fault::collapse) Q.setZero();
+    if (kind == fault::Q_nan) Q(1, 1) = not_a_number;
+    if (kind == fault::Q_asymmetric) Q(0, 1) += 0.5 * dt;
+    if (kind == fault::Q_indefinite) Q = kf::matrix<2, 2>{{1.0, 2.0}, {2.0, 1.0}};
+    return Q;
+  }
+};
+
+/// Position and velocity measured directly, with a fault switched on at run time.
+struct faulty_fix {
   using state = kf::vector<2>;
   using measurement = kf::vector<2>;
+  fault kind = fault::none;
+
   template <class T>
   kf::vector<2, T> h(const kf::vector<2, T>& x) const {
+    if (kind == fault::h_nan) return {x[0] * not_a_number, x[1]};
     return x;
   }
-  kf::matrix<2, 2> R(const state&) const { return kf::matrix<2, 2>{{1.0, 2.0}, {2.0, 1.0}}; }
+  kf::matrix<2, 2> R(const state&) const {
+    kf::matrix<2, 2> R{{0.25, 0.0}, {0.0, 0.04}};
+    if (kind == fault::R_nan) R(0, 0) = not_a_number;
+    if (kind == fault::R_asymmetric) R(0, 1) = 0.05;
+    if (kind == fault::R_indefinite) R = kf::matrix<2, 2>{{1.0, 2.0}, {2.0, 1.0}};
+    if (kind == fault::R_zero) R.setZero();
+    if (kind == fault::R_near_perfect) R = 1e-30 * kf::matrix<2, 2>::Identity();
+    return R;
+  }
 };
+
+/// The filter of a column, from (model, x0, P0, options): kf::sr_ukf in the column's update form.
+template <class Filter>
+Filter make_filter(const kf::vector<2>& x0, const kf::matrix<2, 2>& P0,
+                   const kf::filter_options& options = {}, bool downdate_form = false) {
+  if constexpr (std::is_same_v<Filter, kf::sr_ukf<faulty_process>>)
+    return Filter(faulty_process{}, x0, P0, options,
+                  downdate_form ? kf::sr_update_form::downdate : kf::sr_update_form::joseph);
+  else
+    return Filter(faulty_process{}, x0, P0, options);
+}
+
+/// x and P (for the square-root filters, their factor) before a step.
+template <class Filter>
+struct before_step {
+  kf::vector<2> x;
+  kf::matrix<2, 2> P;
+  explicit before_step(const Filter& f) : x(f.x()), P(covariance_storage(f)) {}
+  static kf::matrix<2, 2> covariance_storage(const Filter& f) {
+    if constexpr (requires { f.sqrt_P(); })
+      return f.sqrt_P();
+    else
+      return f.P();
+  }
+  bool unchanged(const Filter& f) const {
+    return bitwise_equal(f.x(), x) && bitwise_equal(covariance_storage(f), P);
+  }
+};
+
+/// The table's rows: a label (the first column of docs/robustness.md) and what it does.
+enum class row_kind { construct, predict, update };
+struct bad_input_row {
+  const char* label;
+  row_kind kind;
+  fault model_fault = fault::none;
+  double value = 0.0;  ///< dt, u or z₀, by kind
+  double second = 0.0;
+};
+
+const bad_input_row bad_input_rows[] = {
+    {"x0 holds an Inf", row_kind::construct},
+    {"P0 not symmetric", row_kind::construct},
+    {"P0 symmetric, indefinite", row_kind::construct},
+    {"P0 holds a NaN", row_kind::construct},
+    {"an option out of range (gate_probability = 1.5)", row_kind::construct},
+    {"a sigma-point scheme whose weights overflow (merwe_scaled α = 1e-200)", row_kind::construct},
+    {"dt = NaN", row_kind::predict, fault::none, not_a_number, 0.0},
+    {"dt = +Inf", row_kind::predict, fault::none, infinity, 0.0},
+    {"dt = 0", row_kind::predict, fault::none, 0.0, 0.0},
+    {"dt < 0", row_kind::predict, fault::none, -0.1, 0.0},
+    {"u = NaN", row_kind::predict, fault::none, 0.1, not_a_number},
+    {"u = −Inf", row_kind::predict, fault::none, 0.1, -infinity},
+    {"f returns NaN", row_kind::predict, fault::f_nan, 0.1, 0.0},
+    {"f overflows P⁻ (F = 1e200 I)", row_kind::predict, fault::f_overflow, 0.1, 0.0},
+    {"f collapses every point, Q = 0 (P⁻ = 0: no factor)", row_kind::predict, fault::collapse, 0.1,
+     0.0},
+    {"Q holds a NaN", row_kind::predict, fault::Q_nan, 0.1, 0.0},
+    {"Q not symmetric", row_kind::predict, fault::Q_asymmetric, 0.1, 0.0},
+    {"Q symmetric, indefinite", row_kind::predict, fault::Q_indefinite, 0.1, 0.0},
+    {"z holds a NaN", row_kind::update, fault::none, not_a_number, 0.0},
+    {"z holds an Inf", row_kind::update, fault::none, infinity, 0.0},
+    {"z = −DBL_MAX (the NIS overflows: +Inf)", row_kind::update, fault::none,
+     -std::numeric_limits<double>::max(), 0.0},
+    {"h returns NaN", row_kind::update, fault::h_nan, 0.0, 0.0},
+    {"R holds a NaN", row_kind::update, fault::R_nan, 0.0, 0.0},
+    {"R not symmetric", row_kind::update, fault::R_asymmetric, 0.0, 0.0},
+    {"R symmetric, indefinite", row_kind::update, fault::R_indefinite, 0.0, 0.0},
+    {"R = 0", row_kind::update, fault::R_zero, 0.0, 0.0},
+    {"R = 1e-30 I next to P ≈ I (a downdate to 1e-30)", row_kind::update, fault::R_near_perfect,
+     0.3, 0.0},
+    {"P0 = diag(1e300, 1), then a fix (R = 0.25)", row_kind::update, fault::none, 0.3, 0.0},
+    {"a 50σ outlier with the gate at 0.999", row_kind::update, fault::none, 50.0, 0.0},
+};
+constexpr int row_count = static_cast<int>(std::size(bad_input_rows));
+
+/// The outcome of one row for one filter: a status name, `invalid_argument`, or `—` (does not
+/// apply). A rejected step is checked to have left the filter bitwise unchanged, and an accepted
+/// one to have the right answer where the row has one.
+template <class Filter>
+std::string run_row(int index, bool downdate_form) {
+  const bad_input_row& row = bad_input_rows[index];
+  CAPTURE(row.label);
+  const kf::vector<2> x0{1.0, 2.0};
+  const kf::matrix<2, 2> P0{{2.0, 0.3}, {0.3, 1.0}};
+  if (row.kind == row_kind::construct) {
+    const auto throws = [](auto&& construct) -> std::string {
+      try {
+        construct();
+      } catch (const std::invalid_argument&) {
+        return "invalid_argument";
+      }
+      return "constructed";
+    };
+    switch (index) {
+      case 0:
+        return throws([&] {
+          make_filter<Filter>(kf::vector<2>{1.0, infinity}, P0, {}, downdate_form);
+        });
+      case 1:
+        return throws([&] {
+          make_filter<Filter>(x0, kf::matrix<2, 2>{{1.0, 0.5}, {0.1, 1.0}}, {}, downdate_form);
+        });
+      case 2:
+        return throws([&] {
+          make_filter<Filter>(x0, kf::matrix<2, 2>{{1.0, 2.0}, {2.0, 1.0}}, {}, downdate_form);
+        });
+      case 3:
+        return throws([&] {
+          make_filter<Filter>(x0, kf::matrix<2, 2>{{1.0, 0.0}, {0.0, not_a_number}}, {},
+                              downdate_form);
+        });
+      case 4:
+        return throws([&] {
+          make_filter<Filter>(x0, P0, kf::filter_options{.gate_probability = 1.5}, downdate_form);
+        });
+      default:
+        if constexpr (requires { typename Filter::scheme_type; })
+          return throws([&] { Filter(faulty_process{}, x0, P0, kf::merwe_scaled{1e-200}); });
+        else
+          return "—";
+    }
+  }
+  const bool gated_row = std::string_view(row.label).starts_with("a 50σ");
+  const bool huge_P0 = std::string_view(row.label).starts_with("P0 = diag(1e300");
+  const bool huge_z = row.value == -std::numeric_limits<double>::max();
+  // With P0 = 0.25 I, S = diag(0.5, 0.29): y/√S₀₀ overflows, the path of the fuzzer's NaN NIS.
+  const kf::matrix<2, 2> P_start = huge_P0  ? kf::matrix<2, 2>{{1e300, 0.0}, {0.0, 1.0}}
+                                   : huge_z ? kf::matrix<2, 2>(0.25 * kf::matrix<2, 2>::Identity())
+                                            : P0;
+  Filter filter = make_filter<Filter>(
+      x0, P_start, kf::filter_options{.gate_probability = gated_row ? 0.999 : 0.0}, downdate_form);
+  const before_step<Filter> before(filter);
+  kf::status status;
+  if (row.kind == row_kind::predict) {
+    filter.model().kind = row.model_fault;
+    status = filter.predict(row.second, row.value).status;
+  } else {
+    const faulty_fix fix{row.model_fault};
+    const kf::vector<2> z{row.value, 2.0};
+    const auto result = filter.update(fix, z);
+    status = result.status;
+    if (result) {
+      CHECK(result.nis >= 0);  // never NaN on an accepted update
+      if (huge_z) CHECK(result.nis == infinity);
+      if (huge_P0) {
+        // The fix takes the position variance from 1e300 to R₀₀ = 0.25 (to a relative 1e-300
+        // in exact arithmetic): the Householder triangularisation must not overflow on the way.
+        CHECK(near(filter.P()(0, 0), 0.25, 0, 1e-12));
+      }
+    }
+  }
+  if (status != kf::status::accepted) CHECK(before.unchanged(filter));
+  return std::string(kf::to_string(status));
+}
+
+/// The whole table, as Markdown: one row per case, one column per filter.
+std::string render_bad_input_table() {
+  const char* const columns[] = {"`kf::ekf`", "`kf::ukf`", "`kf::sr_ekf`", "`kf::sr_ukf`",
+                                 "`kf::sr_ukf`, downdate form"};
+  std::string table = "| case |";
+  for (const char* c : columns) table += std::string(" ") + c + " |";
+  table += "\n|---|---|---|---|---|---|\n";
+  for (int i = 0; i < row_count; ++i) {
+    const std::string cells[] = {run_row<kf::ekf<faulty_process>>(i, false),
+                                 run_row<kf::ukf<faulty_process>>(i, false),
+                                 run_row<kf::sr_ekf<faulty_process>>(i, false),
+                                 run_row<kf::sr_ukf<faulty_process>>(i, false),
+                                 run_row<kf::sr_ukf<faulty_process>>(i, true)};
+    table += std::string("| ") + bad_input_rows[i].label + " |";
+    for (const std::string& c : cells)
+      table += " " + (c == "accepted" || c == "—" ? c : "`" + c + "`") + " |";
+    table += "\n";
+  }
+  return table;
+}
+
+/// The text of docs/robustness.md between its two table markers.
+std::string documented_bad_input_table() {
+  std::ifstream in(std::string(KF_SOURCE_DIR) + "/docs/robustness.md");
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string begin = "<!-- bad-input-matrix: begin -->\n";
+  const std::string end = "<!-- bad-input-matrix: end -->";
+  const auto b = text.find(begin);
+  const auto e = text.find(end);
+  if (b == std::string::npos || e == std::string::npos || e < b) return "(no table markers)";
+  return text.substr(b + begin.size(), e - b - begin.size());
+}
+
+}  // namespace
+
+TEST_CASE(
+    "the bad-input matrix: every case gets a typed status or std::invalid_argument, leaves the "
+    "filter bitwise unchanged, and matches the table of docs/robustness.md") {
+  const std::string table = render_bad_input_table();
+  // Rows whose outcome does not depend on the filter, stated here as well as in the page.
+  for (const auto& [label, expected] : {std::pair{"dt = NaN", "non_finite_input"},
+                                        {"u = NaN", "non_finite_input"},
+                                        {"z holds a NaN", "non_finite_input"},
+                                        {"h returns NaN", "non_finite_model"},
+                                        {"Q symmetric, indefinite", "not_positive_definite"},
+                                        {"R symmetric, indefinite", "not_positive_definite"}}) {
+    CAPTURE(label);
+    CHECK(table.find(std::string("| ") + label + " | `" + expected + "` | `" + expected + "` | `" +
+                     expected + "` | `" + expected + "` | `" + expected + "` |") !=
+          std::string::npos);
+  }
+  const std::string documented = documented_bad_input_table();
+  if (documented != table) MESSAGE("the table as measured, for docs/robustness.md:\n" << table);
+  CHECK(documented == table);
+}
+
+TEST_CASE("the Householder triangularisation does not overflow below DBL_MAX") {
+  // [[b, 0], [0, 1], [b, b]] has AᵀA = [[2b², b²], [b², b² + 1]]: T Tᵀ/b² = [[2, 1], [1, 1 +
+  // 1/b²]]. With b = 1e154, vᵀv of the first column (≈ 4b²) overflows; the factor must still be
+  // right.
+  for (const double b : {1.0, 1e154, 1e300, 1e-160, 1e-310}) {
+    CAPTURE(b);
+    const kf::matrix<3, 2> A{{b, 0.0}, {0.0, 1.0}, {b, b}};
+    const kf::matrix<2, 2> T = kf::detail::lower_triangularize(A);
+    const kf::matrix<2, 2> expected{{std::sqrt(2.0) * b, 0.0},
+                                    {b / std::sqrt(2.0), std::sqrt(b * b / 2 + 1.0)}};
+    // About ten roundings of numbers near 1 after scaling.
+    constexpr double tol = 1e-14;
+    CHECK(T.allFinite());
+    CHECK(near(T(0, 0), expected(0, 0), 0, tol));
+    CHECK(near(T(1, 0), expected(1, 0), 0, tol));
+    if (b * b / 2 + 1.0 < infinity) CHECK(near(T(1, 1), expected(1, 1), 0, tol));
+  }
+}
+
+TEST_CASE_TEMPLATE("a filter can be reset to a new x and P, and refuses a bad one", Variant,
+                   KF_ALL_VARIANTS) {
+  using filter_type = typename Variant::template filter<constant_velocity>;
+  filter_type filter{constant_velocity{}, kf::vector<2>{0.0, 1.0}, kf::matrix<2, 2>::Identity()};
+  const kf::vector<2> x{4.0, 5.0};
+  const kf::vector<2> origin = kf::vector<2>::Zero();
+  const kf::vector<2> not_finite{not_a_number, 0.0};
+  const kf::matrix<2, 2> P{{3.0, 0.5}, {0.5, 2.0}};
+  const kf::matrix<2, 2> indefinite{{1.0, 2.0}, {2.0, 1.0}};
+  REQUIRE(filter.reset(x, P) == kf::status::accepted);
+  CHECK(bitwise_equal(filter.x(), x));
+  // The square-root forms give S Sᵀ of P's Cholesky factor: a few roundings of numbers near 1.
+  CHECK(near(filter.P(), P, 0, 1e-14));
+  const auto before = filter.P();
+  CHECK(filter.reset(not_finite, P) == kf::status::non_finite_input);
+  CHECK(filter.reset(origin, indefinite) == kf::status::not_positive_definite);
+  CHECK(bitwise_equal(filter.P(), before));
+  CHECK(bitwise_equal(filter.x(), x));
+  if constexpr (Variant::square_root) {
+    const kf::matrix<2, 2> upper{{1.0, 0.1}, {0.0, 1.0}};
+    const kf::matrix<2, 2> zero_pivot{{1.0, 0.0}, {0.5, 0.0}};
+    const kf::matrix<2, 2> overflowing{{1e200, 0.0}, {0.0, 1.0}};
+    CHECK(filter.reset_sqrt(origin, upper) == kf::status::not_positive_definite);
+    CHECK(filter.reset_sqrt(origin, zero_pivot) == kf::status::not_positive_definite);
+    CHECK(filter.reset_sqrt(origin, overflowing) == kf::status::non_finite_model);  // S Sᵀ = ∞
+    CHECK(bitwise_equal(filter.P(), before));
+    const kf::matrix<2, 2> S{{2.0, 0.0}, {0.5, 1.0}};
+    REQUIRE(filter.reset_sqrt(x, S) == kf::status::accepted);
+    CHECK(bitwise_equal(filter.sqrt_P(), S));
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The gate, the reported innovation, sequential updates.
+
+namespace {
 
 template <class Filter>
 struct snapshot {
@@ -128,56 +451,6 @@ struct snapshot {
 };
 
 }  // namespace
-
-TEST_CASE_TEMPLATE("bad input is rejected with a typed status and leaves x and P bitwise unchanged",
-                   Variant, KF_ALL_VARIANTS) {
-  using filter_type = typename Variant::template filter<constant_velocity>;
-  filter_type filter{constant_velocity{}, kf::vector<2>{1.0, 2.0},
-                     kf::matrix<2, 2>{{2.0, 0.3}, {0.3, 1.0}}};
-  REQUIRE(filter.predict(0.1));
-  const snapshot<filter_type> before(filter);
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  const double inf = std::numeric_limits<double>::infinity();
-
-  SUBCASE("a NaN or Inf measurement") {
-    CHECK(filter.update(position_fix{}, kf::vector<1>{nan}).status == kf::status::non_finite_input);
-    CHECK(filter.update(position_fix{}, kf::vector<1>{inf}).status == kf::status::non_finite_input);
-  }
-  SUBCASE("a NaN, Inf, zero or negative dt") {
-    CHECK(filter.predict(nan).status == kf::status::non_finite_input);
-    CHECK(filter.predict(inf).status == kf::status::non_finite_input);
-    CHECK(filter.predict(0.0).status == kf::status::non_finite_input);
-    CHECK(filter.predict(-0.1).status == kf::status::non_finite_input);
-  }
-  SUBCASE("a measurement model that returns NaN") {
-    CHECK(filter.update(nan_measurement{}, kf::vector<1>{0.0}).status ==
-          kf::status::non_finite_model);
-  }
-  SUBCASE("an R that is not positive definite") {
-    const auto result = filter.update(indefinite_noise{}, kf::vector<2>{1.0, 2.0});
-    CHECK_FALSE(result);
-    CHECK(result.status == kf::status::not_positive_definite);
-  }
-  CHECK(before.unchanged(filter));
-}
-
-TEST_CASE_TEMPLATE(
-    "a P0 that is not symmetric positive definite, a non-finite x0 or a bad option "
-    "is rejected at construction",
-    Variant, KF_ALL_VARIANTS) {
-  using filter_type = typename Variant::template filter<constant_velocity>;
-  const kf::vector<2> x0{0, 0};
-  CHECK_THROWS_AS(filter_type(constant_velocity{}, x0, kf::matrix<2, 2>{{1, 2}, {2, 1}}),
-                  std::invalid_argument);
-  CHECK_THROWS_AS(filter_type(constant_velocity{}, x0, kf::matrix<2, 2>{{1, 0.5}, {0.1, 1}}),
-                  std::invalid_argument);
-  CHECK_THROWS_AS(filter_type(constant_velocity{}, kf::vector<2>{0, std::nan("")},
-                              kf::matrix<2, 2>::Identity()),
-                  std::invalid_argument);
-  CHECK_THROWS_WITH_AS(filter_type(constant_velocity{}, x0, kf::matrix<2, 2>::Identity(),
-                                   kf::filter_options{.gate_probability = 1.5}),
-                       doctest::Contains("gate_probability"), std::invalid_argument);
-}
 
 TEST_CASE_TEMPLATE("the chi-square gate rejects an outlier and passes ordinary measurements",
                    Variant, KF_ALL_VARIANTS) {

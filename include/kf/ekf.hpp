@@ -94,6 +94,10 @@ class ekf {
       return result;
     }
     result.innovation = detail::residual(model, z, zhat);
+    if (!detail::finite(result.innovation)) {  // z ⊖ ẑ overflowed
+      result.status = status::non_finite_input;
+      return result;
+    }
     const matrix<N, M, scalar> PHt = detail::product(P_, matrix<N, M, scalar>(H.transpose()));
     result.innovation_covariance = H * PHt + R;
     const detail::factored_innovation<M, scalar> S(result.innovation_covariance,
@@ -150,6 +154,17 @@ class ekf {
     return result;
   }
 
+  /// Replaces x and P: a re-initialisation, or a covariance policy's correction
+  /// (kf::guarded_filter). Returns non_finite_input if x is not finite and not_positive_definite
+  /// if P is not symmetric positive definite; the filter is then unchanged.
+  status reset(const state& x, const covariance& P) {
+    if (!detail::finite(x)) return status::non_finite_input;
+    if (!detail::is_spd(P)) return status::not_positive_definite;
+    x_ = x;
+    P_ = P;
+    return status::accepted;
+  }
+
   const state& x() const { return x_; }
   const covariance& P() const { return P_; }
   const Process& model() const { return model_; }
@@ -162,10 +177,14 @@ class ekf {
     const auto [fx, F, Q] = detail::linearize_step(model_, x_, u, dt);
     if (!detail::finite(fx) || !detail::finite(F) || !detail::finite(Q))
       return {status::non_finite_model};
-    if (!detail::plausible_covariance(Q)) return {status::not_positive_definite};
+    if (!detail::is_psd(Q)) return {status::not_positive_definite};
     covariance P = detail::sandwich(F, P_) + Q;
     detail::symmetrize(P);
     if (!detail::finite(P)) return {status::non_finite_model};
+    // F P Fᵀ + Q is positive semi-definite in exact arithmetic, but a singular F with Q = 0 leaves
+    // a zero variance and a nearly singular P can round to a negative one: either would be a P
+    // that no update may start from (the update checks its own posterior the same way).
+    if (!(P.diagonal().array() > scalar(0)).all()) return {status::not_positive_definite};
     x_ = fx;
     P_ = P;
     return {};

@@ -1,9 +1,10 @@
 // SPDX-License-Identifier: MIT
 // kf: header-only Kalman filters on Eigen. This umbrella header brings in everything public:
-// the four filters (ekf, ukf, sr_ekf, sr_ukf), their smoothers (RTS, unscented RTS, fixed-lag),
-// the model concepts, automatic and numeric Jacobians, noise discretisation, the chi-square
-// helpers, the Monte Carlo runner, observability and the error budget. See docs/ for how to use
-// them. Not kf/consistency.hpp, which needs Boost.Math (docs/analysis.md): include it yourself.
+// the four filters (ekf, ukf, sr_ekf, sr_ukf), their smoothers
+// (RTS, unscented RTS, fixed-lag), the model concepts, automatic and numeric Jacobians, noise
+// discretisation, the chi-square helpers, the Monte Carlo runner, observability and the error
+// budget. See docs/ for how to use them. Not kf/consistency.hpp, which needs Boost.Math
+// (docs/analysis.md): include it yourself.
 #pragma once
 
 #include "kf/autodiff.hpp"

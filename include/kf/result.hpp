@@ -14,7 +14,7 @@ namespace kf {
 /// Why a step was accepted or rejected.
 enum class status {
   accepted,               ///< the step was applied
-  non_finite_input,       ///< z, u or dt holds NaN or Inf, or dt ≤ 0 / not finite
+  non_finite_input,       ///< z, u or dt holds NaN or Inf, dt ≤ 0, or z ⊖ ẑ overflows
   non_finite_model,       ///< f, h, a Jacobian, Q or R returned NaN or Inf
   not_positive_definite,  ///< Q, R, the innovation covariance S or the new P is not SPD
   ill_conditioned,        ///< S is too ill-conditioned for the conventional form to be trusted

@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <concepts>
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 
@@ -36,15 +37,26 @@ namespace detail {
 }
 
 /// The 2N + 1 weights of a centred set: Wm₀, Wc₀ at the centre, w at each of the other 2N points.
+/// Parameters inside their ranges can still give weights that are not representable in Scalar
+/// (α = 1e-200 makes α²(N + κ) underflow to 0 and the weights infinite; α = 1e-30 overflows a
+/// float): the scheme is then rejected here, with the filter's constructor, not at its first step.
 template <int N, class Scalar>
-sigma_weights<N, 2 * N + 1, Scalar> centred_weights(double Wm0, double Wc0, double w,
-                                                    double gamma) {
+sigma_weights<N, 2 * N + 1, Scalar> centred_weights(const char* scheme, double Wm0, double Wc0,
+                                                    double w, double gamma) {
   sigma_weights<N, 2 * N + 1, Scalar> s;
   s.Wm.setConstant(static_cast<Scalar>(w));
   s.Wc.setConstant(static_cast<Scalar>(w));
   s.Wm[0] = static_cast<Scalar>(Wm0);
   s.Wc[0] = static_cast<Scalar>(Wc0);
   s.gamma = static_cast<Scalar>(gamma);
+  if (!s.Wm.allFinite() || !s.Wc.allFinite() || !(std::isfinite(s.gamma) && s.gamma > Scalar(0))) {
+    char what[160];
+    std::snprintf(what, sizeof what,
+                  "the parameters give weights that are not finite in this precision "
+                  "(Wm0 = %.6g, Wc0 = %.6g, gamma = %.6g)",
+                  Wm0, Wc0, gamma);
+    invalid_scheme(scheme, what);
+  }
   return s;
 }
 }  // namespace detail
@@ -88,8 +100,9 @@ struct merwe_scaled {
     const double n_plus_lambda = alpha * alpha * (N + kappa);
     const double lambda = n_plus_lambda - N;
     const double Wm0 = lambda / n_plus_lambda;
-    return detail::centred_weights<N, Scalar>(Wm0, Wm0 + 1.0 - alpha * alpha + beta,
-                                              0.5 / n_plus_lambda, std::sqrt(n_plus_lambda));
+    return detail::centred_weights<N, Scalar>("kf::merwe_scaled", Wm0,
+                                              Wm0 + 1.0 - alpha * alpha + beta, 0.5 / n_plus_lambda,
+                                              std::sqrt(n_plus_lambda));
   }
 };
 
@@ -116,7 +129,8 @@ struct julier {
     validate(N);
     const double n_plus_kappa = N + kappa;
     const double W0 = kappa / n_plus_kappa;
-    return detail::centred_weights<N, Scalar>(W0, W0, 0.5 / n_plus_kappa, std::sqrt(n_plus_kappa));
+    return detail::centred_weights<N, Scalar>("kf::julier", W0, W0, 0.5 / n_plus_kappa,
+                                              std::sqrt(n_plus_kappa));
   }
 };
 

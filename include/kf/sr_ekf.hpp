@@ -94,6 +94,10 @@ class sr_ekf {
       return result;
     }
     result.innovation = detail::residual(model, z, zhat);
+    if (!detail::finite(result.innovation)) {  // z ⊖ ẑ overflowed
+      result.status = status::non_finite_input;
+      return result;
+    }
     const matrix<M, N, scalar> HS = H * S_;
 
     state dx = state::Zero();
@@ -112,7 +116,8 @@ class sr_ekf {
           result.status = status::not_positive_definite;
           return result;
         }
-        dx += step.Kbar * ((result.innovation[i] - H.row(i).dot(dx)) / step.sqrt_Sy(0, 0));
+        // The gain K̄/√S_y first: dividing a huge residual by a small √S_y could overflow.
+        dx += (step.Kbar / step.sqrt_Sy(0, 0)) * (result.innovation[i] - H.row(i).dot(dx));
         S = step.S;
       }
     } else {
@@ -120,19 +125,50 @@ class sr_ekf {
       result.innovation_covariance = post.sqrt_Sy * post.sqrt_Sy.transpose();
       if (!innovation_usable(post.sqrt_Sy, result)) return result;
       // K y = K̄ √S_y⁻¹ y.
-      vector<M, scalar> w = result.innovation;
-      detail::forward_substitute(post.sqrt_Sy, w);
-      dx = post.Kbar * w;
+      dx = detail::whitened_correction(post.Kbar, result.innovation, [&](vector<M, scalar> v) {
+        detail::forward_substitute(post.sqrt_Sy, v);
+        return v;
+      });
       S = post.S;
     }
     const state x = detail::boxplus(model_, x_, dx);
-    if (!detail::finite(x) || !detail::finite(S)) {
+    if (!detail::finite(x)) {
       result.status = status::non_finite_model;
       return result;
     }
+    // A zero pivot (an update that rounds some variance to nothing) would leave P singular.
+    result.status = detail::factor_status(S, status::not_positive_definite);
+    if (result.status != status::accepted) return result;
     x_ = x;
     S_ = S;
     return result;
+  }
+
+  /// Replaces x and P (factored here): a re-initialisation. Returns non_finite_input if x is not
+  /// finite and not_positive_definite if P is not symmetric positive definite; the filter is then
+  /// unchanged.
+  status reset(const state& x, const covariance& P) {
+    if (!detail::finite(x)) return status::non_finite_input;
+    const auto S = detail::cholesky_factor(P);
+    if (!S) return status::not_positive_definite;
+    x_ = x;
+    S_ = *S;
+    return status::accepted;
+  }
+
+  /// Replaces x and the factor S (P = S Sᵀ), as a covariance policy does (kf::guarded_filter):
+  /// S must be lower-triangular with a positive diagonal and S Sᵀ representable. Returns
+  /// non_finite_input, non_finite_model or not_positive_definite otherwise, and the filter is
+  /// then unchanged.
+  status reset_sqrt(const state& x, const covariance& S) {
+    if (!detail::finite(x)) return status::non_finite_input;
+    if (!S.isLowerTriangular(scalar(0))) return status::not_positive_definite;
+    if (const status s = detail::factor_status(S, status::not_positive_definite);
+        s != status::accepted)
+      return s;
+    x_ = x;
+    S_ = S;
+    return status::accepted;
   }
 
   const state& x() const { return x_; }
@@ -169,7 +205,8 @@ class sr_ekf {
   template <int M>
   bool innovation_usable(const matrix<M, M, scalar>& sqrt_Sy,
                          update_result<M, scalar>& result) const {
-    if (!detail::finite(sqrt_Sy)) {
+    // √S_y finite is not enough: S_y = √S_y √S_yᵀ must be representable too.
+    if (!detail::finite(sqrt_Sy) || !detail::finite(result.innovation_covariance)) {
       result.status = status::non_finite_model;
       return false;
     }
@@ -179,7 +216,7 @@ class sr_ekf {
     }
     vector<M, scalar> w = result.innovation;
     detail::forward_substitute(sqrt_Sy, w);
-    result.nis = w.squaredNorm();
+    result.nis = detail::whitened_nis(w);
     if (!gate_.passes(static_cast<double>(result.nis), M)) {
       result.status = status::gated;
       return false;
@@ -198,7 +235,9 @@ class sr_ekf {
     pre.template topRows<N>() = detail::product(F, S_).transpose();
     pre.template bottomRows<N>() = sqrt_Q->transpose();
     const covariance S = detail::lower_triangularize(pre);
-    if (!detail::finite(S)) return {status::non_finite_model};
+    if (const status s = detail::factor_status(S, status::not_positive_definite);
+        s != status::accepted)
+      return {s};
     x_ = fx;
     S_ = S;
     return {};

@@ -146,17 +146,19 @@ class sr_ukf {
     const matrix<M, points, scalar> dZ = detail::deviations(Z, zhat, minus_z);
     const matrix<N, points, scalar> dX = detail::deviations(chi, x_, state_minus());
     result.innovation = minus_z(z, zhat);
-
-    matrix<M, M, scalar> Syy = triangularize(dZ, *sqrt_R);
-    if (!center_update(Syy, meas(dZ.col(0)))) {
-      result.status = status::downdate_failed;
+    if (!detail::finite(result.innovation)) {  // z ⊖ ẑ overflowed
+      result.status = status::non_finite_input;
       return result;
     }
-    if (!detail::finite(Syy)) {
+
+    matrix<M, M, scalar> Syy = triangularize(dZ, *sqrt_R);
+    result.status = center_update(Syy, meas(dZ.col(0)), status::not_positive_definite);
+    if (result.status != status::accepted) return result;
+    result.innovation_covariance = Syy * Syy.transpose();
+    if (!detail::finite(Syy) || !detail::finite(result.innovation_covariance)) {
       result.status = status::non_finite_model;
       return result;
     }
-    result.innovation_covariance = Syy * Syy.transpose();
     if (!(Syy.diagonal().array() > scalar(0)).all()) {
       result.status = status::not_positive_definite;
       return result;
@@ -178,7 +180,7 @@ class sr_ukf {
     }
     const auto Syy_lower = Syy.template triangularView<Eigen::Lower>();
     const meas w = Syy_lower.solve(result.innovation);
-    result.nis = w.squaredNorm();
+    result.nis = detail::whitened_nis(w);
     if (!gate_.passes(static_cast<double>(result.nis), M)) {
       result.status = status::gated;
       return result;
@@ -188,7 +190,9 @@ class sr_ukf {
     // and K y = U (Syy⁻¹ y), so neither the downdate form nor the state correction needs K.
     const matrix<N, M, scalar> Pxz = detail::weighted_cross(dX, w_.Wc, dZ);
     const matrix<M, N, scalar> Ut = Syy_lower.solve(Pxz.transpose());
-    const state dx = Ut.transpose() * w;
+    const state dx =
+        detail::whitened_correction(matrix<N, M, scalar>(Ut.transpose()), result.innovation,
+                                    [&](const meas& v) { return meas(Syy_lower.solve(v)); });
 
     covariance S;
     if (form_ == sr_update_form::downdate) {
@@ -203,23 +207,46 @@ class sr_ukf {
           Syy.transpose().template triangularView<Eigen::Upper>().solve(Ut).transpose();
       const matrix<N, points, scalar> E = dX - K * dZ;
       S = triangularize(E, matrix<N, M, scalar>(K * *sqrt_R));
-      if (!center_update(S, state(E.col(0)))) {
-        result.status = status::downdate_failed;
-        return result;
-      }
+      result.status = center_update(S, state(E.col(0)), status::not_positive_definite);
+      if (result.status != status::accepted) return result;
     }
     const state x = detail::boxplus(model_, x_, dx);
-    if (!detail::finite(x) || !detail::finite(S)) {
+    if (!detail::finite(x)) {
       result.status = status::non_finite_model;
       return result;
     }
-    if (!(S.diagonal().array() > scalar(0)).all()) {
-      result.status = status::not_positive_definite;
-      return result;
-    }
+    result.status = detail::factor_status(S, status::not_positive_definite);
+    if (result.status != status::accepted) return result;
     x_ = x;
     S_ = S;
     return result;
+  }
+
+  /// Replaces x and P (factored here): a re-initialisation. Returns non_finite_input if x is not
+  /// finite and not_positive_definite if P is not symmetric positive definite; the filter is then
+  /// unchanged.
+  status reset(const state& x, const covariance& P) {
+    if (!detail::finite(x)) return status::non_finite_input;
+    const auto S = detail::cholesky_factor(P);
+    if (!S) return status::not_positive_definite;
+    x_ = x;
+    S_ = *S;
+    return status::accepted;
+  }
+
+  /// Replaces x and the factor S (P = S Sᵀ), as a covariance policy does (kf::guarded_filter):
+  /// S must be lower-triangular with a positive diagonal and S Sᵀ representable. Returns
+  /// non_finite_input, non_finite_model or not_positive_definite otherwise, and the filter is
+  /// then unchanged.
+  status reset_sqrt(const state& x, const covariance& S) {
+    if (!detail::finite(x)) return status::non_finite_input;
+    if (!S.isLowerTriangular(scalar(0))) return status::not_positive_definite;
+    if (const status s = detail::factor_status(S, status::not_positive_definite);
+        s != status::accepted)
+      return s;
+    x_ = x;
+    S_ = S;
+    return status::accepted;
   }
 
   const state& x() const { return x_; }
@@ -263,15 +290,20 @@ class sr_ukf {
   }
 
   /// T ← cholupdate(T, d₀, Wc₀): the centre point's term, an update or (Wc₀ < 0) a downdate.
-  /// False, with T unchanged, when the downdate fails.
+  /// On failure T is unchanged and the status says why: a downdate can remove more than T holds
+  /// (downdate_failed); an update cannot, so it failed on a zero pivot of T, a factor that the
+  /// sigma points could not span (`singular`).
   template <int R>
-  bool center_update(matrix<R, R, scalar>& T, const vector<R, scalar>& d0) const {
+  status center_update(matrix<R, R, scalar>& T, const vector<R, scalar>& d0,
+                       status singular) const {
     if constexpr (weights_type::has_center) {
-      return detail::cholesky_update(T, d0, w_.Wc[0]);
+      if (detail::cholesky_update(T, d0, w_.Wc[0])) return status::accepted;
+      return w_.Wc[0] < scalar(0) ? status::downdate_failed : singular;
     } else {
       (void)T;
       (void)d0;
-      return true;
+      (void)singular;
+      return status::accepted;
     }
   }
 
@@ -287,9 +319,16 @@ class sr_ukf {
     const state x = detail::weighted_mean(w_.Wm, X, state_plus(), state_minus());
     const matrix<N, points, scalar> dX = detail::deviations(X, x, state_minus());
     covariance S = triangularize(dX, *sqrt_Q);
-    if (!center_update(S, state(dX.col(0)))) return {status::downdate_failed};
-    if (!detail::finite(x) || !detail::finite(S)) return {status::non_finite_model};
-    if (!(S.diagonal().array() > scalar(0)).all()) return {status::factorization_failed};
+    // A factor whose S Sᵀ overflows is out before the centre term, which would only fail on it.
+    if (!detail::finite(S) || !detail::finite(S.rowwise().squaredNorm()))
+      return {status::non_finite_model};
+    if (const status s = center_update(S, state(dX.col(0)), status::factorization_failed);
+        s != status::accepted)
+      return {s};
+    if (!detail::finite(x)) return {status::non_finite_model};
+    if (const status s = detail::factor_status(S, status::factorization_failed);
+        s != status::accepted)
+      return {s};
     x_ = x;
     S_ = S;
     return {};

@@ -122,6 +122,10 @@ class ukf {
     const matrix<N, points, scalar> dX = detail::deviations(chi, x_, state_minus());
 
     result.innovation = minus_z(z, zhat);
+    if (!detail::finite(result.innovation)) {  // z ⊖ ẑ overflowed
+      result.status = status::non_finite_input;
+      return result;
+    }
     result.innovation_covariance = dZ * w_.Wc.asDiagonal() * dZ.transpose() + R;
     detail::symmetrize(result.innovation_covariance);
     const detail::factored_innovation<M, scalar> S(result.innovation_covariance,
@@ -156,6 +160,19 @@ class ukf {
     return result;
   }
 
+  /// Replaces x and P: a re-initialisation, or a covariance policy's correction
+  /// (kf::guarded_filter). Returns non_finite_input if x is not finite and not_positive_definite
+  /// if P is not symmetric positive definite; the filter is then unchanged.
+  status reset(const state& x, const covariance& P) {
+    if (!detail::finite(x)) return status::non_finite_input;
+    const auto L = detail::cholesky_factor(P);
+    if (!L) return status::not_positive_definite;
+    x_ = x;
+    P_ = P;
+    L_ = *L;
+    return status::accepted;
+  }
+
   const state& x() const { return x_; }
   const covariance& P() const { return P_; }
   const Process& model() const { return model_; }
@@ -185,7 +202,7 @@ class ukf {
     for (int i = 0; i < points; ++i) X.col(i) = detail::call_f(model_, state(chi.col(i)), u, dt);
     const covariance Q = detail::call_Q(model_, x_, u, dt);
     if (!detail::finite(X) || !detail::finite(Q)) return {status::non_finite_model};
-    if (!detail::plausible_covariance(Q)) return {status::not_positive_definite};
+    if (!detail::is_psd(Q)) return {status::not_positive_definite};
     const state x = detail::weighted_mean(w_.Wm, X, state_plus(), state_minus());
     const matrix<N, points, scalar> dX = detail::deviations(X, x, state_minus());
     covariance P = detail::weighted_outer(dX, w_.Wc) + Q;

@@ -72,6 +72,17 @@ bool plausible_covariance(const Eigen::MatrixBase<Derived>& A) {
   return ok;
 }
 
+/// Symmetric positive semi-definite within rounding, as a process noise Q must be: plausible, and
+/// (unless diagonal, when the non-negative diagonal settles it) a Cholesky factorisation whose
+/// pivots are nowhere clearly negative (psd_cholesky).
+template <class Scalar, int N>
+bool is_psd(const matrix<N, N, Scalar>& A) {
+  if (!finite(A) || !plausible_covariance(A)) return false;
+  if (A.isDiagonal(Scalar(0))) return true;
+  matrix<N, N, Scalar> L;
+  return psd_cholesky(A, L);
+}
+
 /// Symmetric positive definite: symmetric to a relative tolerance and a successful Cholesky.
 template <class Scalar, int N>
 bool is_spd(const matrix<N, N, Scalar>& A) {

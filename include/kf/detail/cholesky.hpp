@@ -91,7 +91,7 @@ matrix<Cols, Cols, Scalar> householder_lower_factor(const matrix<InputRows, Cols
   static_assert(InputRows >= Cols,
                 "kf::detail::householder_lower_factor needs at least as many rows");
   // The rows are padded with zeros to a multiple of the SIMD width (zero rows leave Aᵀ A and so
-  // T unchanged), and each reflector v is held as a full column with zeros above row j: every dot
+  // T unchanged), and each reflector u is held as a full column with zeros above row j: every dot
   // product and update then runs over whole aligned columns (Eigen picks 2-wide packets for a
   // 26-row column, full-width ones for 32), and the zeros leave the rows above j, the R factor
   // built so far, untouched.
@@ -100,22 +100,32 @@ matrix<Cols, Cols, Scalar> householder_lower_factor(const matrix<InputRows, Cols
   matrix<Rows, Cols, Scalar> A;
   A.template topRows<InputRows>() = input;
   if constexpr (Rows > InputRows) A.template bottomRows<Rows - InputRows>().setZero();
-  vector<Rows, Scalar> v;
+  vector<Rows, Scalar> u;
   for (int j = 0; j < Cols; ++j) {
-    v.setZero();
-    v.tail(Rows - j) = A.col(j).tail(Rows - j);
-    // Scale the column to avoid overflow and underflow in the norm.
-    const Scalar scale = v.cwiseAbs().maxCoeff();
+    // The reflector H = I − u uᵀ with u = v/√(vᵀv/2), v = a − α e₀, α = −sign(a₀)‖a‖. Everything
+    // is computed from the column scaled to max |aᵢ| = 1, and u without forming vᵀv, which
+    // overflows once ‖a‖ passes ≈ 1e154 (and underflows below ≈ 1e-154): with ‖â‖ the norm of the
+    // scaled column and r = |a₀|/‖a‖, vᵀv/2 = ‖a‖²(1 + r), so u₀ = sign(a₀)√(1 + r) and
+    // uᵢ = âᵢ/(‖â‖√(1 + r)) below it, every one of them of order 1.
+    const auto a = A.col(j).tail(Rows - j);
+    const Scalar scale = a.cwiseAbs().maxCoeff();
     if (scale == Scalar(0)) continue;
-    const Scalar norm = scale * (v / scale).norm();
-    const Scalar alpha = v[j] > Scalar(0) ? -norm : norm;  // v₀ = a₀ − α without cancellation
-    v[j] -= alpha;
-    const Scalar vtv = norm * (norm + std::abs(v[j] + alpha));  // vᵀv = 2‖a‖(‖a‖ + |a₀|)
-    // A ← (I − v vᵀ/vᵀv) A on the columns right of j: first every dot product (independent of
-    // each other, so they overlap), then every update.
+    u.setZero();
+    if (scale >= std::numeric_limits<Scalar>::min())
+      u.tail(Rows - j) = a * (Scalar(1) / scale);
+    else
+      u.tail(Rows - j) = a / scale;  // 1/scale would overflow: a subnormal column
+    const Scalar scaled_norm = u.norm();
+    const Scalar a0 = A(j, j);
+    const Scalar alpha = a0 > Scalar(0) ? -scale * scaled_norm : scale * scaled_norm;
+    const Scalar root = std::sqrt(Scalar(1) + std::abs(u[j]) / scaled_norm);
+    u *= Scalar(1) / (scaled_norm * root);
+    u[j] = a0 > Scalar(0) ? root : -root;
+    // A ← (I − u uᵀ) A on the columns right of j: first every dot product (independent of each
+    // other, so they overlap), then every update.
     std::array<Scalar, Cols> w{};
-    for (int k = j + 1; k < Cols; ++k) w[static_cast<std::size_t>(k)] = v.dot(A.col(k)) / vtv;
-    for (int k = j + 1; k < Cols; ++k) A.col(k) -= w[static_cast<std::size_t>(k)] * v;
+    for (int k = j + 1; k < Cols; ++k) w[static_cast<std::size_t>(k)] = u.dot(A.col(k));
+    for (int k = j + 1; k < Cols; ++k) A.col(k) -= w[static_cast<std::size_t>(k)] * u;
     A(j, j) = alpha;
   }
   matrix<Cols, Cols, Scalar> T = matrix<Cols, Cols, Scalar>::Zero();

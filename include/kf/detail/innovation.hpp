@@ -6,6 +6,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <limits>
 
 #include "kf/chi_square.hpp"
@@ -15,6 +16,29 @@
 #include "kf/result.hpp"
 
 namespace kf::detail {
+
+/// The NIS ‖w‖² of a whitened innovation w = L⁻¹ y (L Lᵀ = S). For a finite y and a factored S, a
+/// NaN can only come from an intermediate overflow (a huge y scaled by 1/√Sᵢᵢ becomes ±∞, and the
+/// substitution then meets 0·∞ or ∞ − ∞): the NIS is then +∞, and NaN stays reserved for an S
+/// that could not be factored.
+template <int M, class Scalar>
+Scalar whitened_nis(const vector<M, Scalar>& w) {
+  const Scalar nis = w.squaredNorm();
+  return std::isnan(nis) ? std::numeric_limits<Scalar>::infinity() : nis;
+}
+
+/// K y = K̄ (L⁻¹ y), the state correction of a square-root filter whose gain is held whitened
+/// (K̄ = K L, L Lᵀ = S; `whiten(v)` returns L⁻¹ v). A finite but huge y over a small pivot can
+/// overflow L⁻¹ y where K y itself is representable: y is then scaled by max |yᵢ| first, so that
+/// the correction overflows only when it is out of range itself.
+template <int N, int M, class Scalar, class Whiten>
+vector<N, Scalar> whitened_correction(const matrix<N, M, Scalar>& Kbar, const vector<M, Scalar>& y,
+                                      Whiten&& whiten) {
+  const vector<M, Scalar> w = whiten(y);
+  if (finite(w)) return Kbar * w;
+  const Scalar scale = y.cwiseAbs().maxCoeff();
+  return scale * vector<N, Scalar>(Kbar * whiten(vector<M, Scalar>(y / scale)));
+}
 
 template <int M, class Scalar>
 class factored_innovation {
@@ -60,7 +84,7 @@ class factored_innovation {
   Scalar nis(const vector<M, Scalar>& y) const {
     vector<M, Scalar> w = inv_sqrt_d_.asDiagonal() * y;
     forward_substitute(L_, w);
-    return w.squaredNorm();
+    return whitened_nis(w);
   }
 
  private:

@@ -8,6 +8,7 @@
 
 #include "kf/detail/checks.hpp"
 #include "kf/detail/cholesky.hpp"
+#include "kf/result.hpp"
 #include "kf/types.hpp"
 
 namespace kf::detail {
@@ -33,6 +34,18 @@ std::optional<matrix<N, N, Scalar>> cholesky_factor(const matrix<N, N, Scalar>& 
   matrix<N, N, Scalar> L = A;
   if (!cholesky_in_place(L)) return std::nullopt;
   return L;
+}
+
+/// Whether a new lower factor S may replace a square-root filter's: S finite, its diagonal positive
+/// (P = S Sᵀ positive definite, not merely semi-definite), and P representable: P's diagonal, the
+/// squared row norms of S, finite, and with it every entry of P (|Pᵢⱼ| ≤ √(Pᵢᵢ Pⱼⱼ)). A finite S
+/// alone is not enough: S ≈ 1e160 is finite, S Sᵀ is not. `singular` is the status a zero pivot
+/// gets (the caller's name for it).
+template <class Scalar, int N>
+status factor_status(const matrix<N, N, Scalar>& S, status singular) {
+  if (!finite(S) || !finite(S.rowwise().squaredNorm())) return status::non_finite_model;
+  if (!(S.diagonal().array() > Scalar(0)).all()) return singular;
+  return status::accepted;
 }
 
 /// Given a pre-array A (Rows × Cols, Rows ≥ Cols), the lower-triangular T (Cols × Cols) with
