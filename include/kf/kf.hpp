@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // kf: header-only Kalman filters on Eigen. This umbrella header brings in everything public:
-// the four filters (ekf, ukf, sr_ekf, sr_ukf), their smoothers
+// the four filters (ekf, ukf, sr_ekf, sr_ukf), the covariance-health guard, their smoothers
 // (RTS, unscented RTS, fixed-lag), the model concepts, automatic and numeric Jacobians, noise
 // discretisation, the chi-square helpers, the Monte Carlo runner, observability and the error
 // budget. See docs/ for how to use them. Not kf/consistency.hpp, which needs Boost.Math
@@ -10,6 +10,7 @@
 #include "kf/autodiff.hpp"
 #include "kf/chi_square.hpp"
 #include "kf/concepts.hpp"
+#include "kf/covariance_health.hpp"
 #include "kf/discretize.hpp"
 #include "kf/dual.hpp"
 #include "kf/ekf.hpp"

@@ -1,0 +1,253 @@
+// SPDX-License-Identifier: MIT
+// kf::guarded_filter: any of the four filters under an optional covariance-health policy, for the
+// long runs of a navigation system. Variance floors keep the filter from becoming so sure of a
+// state that it stops listening (a bias without process noise, after hours of updates); ceilings
+// bound what a long coast can grow to; a divergence monitor watches the NIS over a sliding window
+// of updates and, if asked to, inflates P when the innovations stay larger than the filter's own
+// covariance says they can be. Symmetrisation is not a policy: the covariance forms symmetrise
+// every P they form, and the square-root forms are symmetric by construction. docs/robustness.md
+// explains when to use which.
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <cstdio>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+#include "kf/chi_square.hpp"
+#include "kf/result.hpp"
+#include "kf/types.hpp"
+
+namespace kf {
+
+/// The policy. The defaults change nothing: no floor, no ceiling, no monitor.
+template <int N, class Scalar = double>
+struct covariance_health {
+  /// The longest window the divergence monitor keeps (its ring buffer is a fixed-size array).
+  static constexpr int max_nis_window = 256;
+
+  /// Lower bounds of the variances Pᵢᵢ, 0 for none.
+  vector<N, Scalar> variance_floor = vector<N, Scalar>::Zero();
+  /// Upper bounds of the variances Pᵢᵢ, +∞ for none.
+  vector<N, Scalar> variance_ceiling =
+      vector<N, Scalar>::Constant(std::numeric_limits<Scalar>::infinity());
+  /// Updates in the divergence monitor's sliding window: 0 turns it off, at most max_nis_window.
+  int nis_window = 0;
+  /// The monitor flags divergence when the NIS summed over a full window exceeds the p-quantile
+  /// of χ² with the window's summed measurement dimension: for a consistent filter the sum is
+  /// χ²-distributed with that many degrees of freedom, so p = 0.999 raises a false alarm about
+  /// once in a thousand updates.
+  double divergence_probability = 0.999;
+  /// On divergence, P ← λ P with this λ (1: report only), and the window starts again.
+  double divergence_inflation = 1.0;
+};
+
+/// What the policy did so far, and the monitor's current window.
+struct health_report {
+  long long floor_corrections = 0;    ///< steps after which some variance was raised to its floor
+  long long ceiling_corrections = 0;  ///< steps after which some variance was cut to its ceiling
+  long long divergence_events = 0;    ///< full windows whose NIS sum exceeded the bound
+  long long inflations = 0;           ///< times P was inflated after a divergence event
+  long long refused_corrections = 0;  ///< corrections the filter refused (P not representable)
+  bool diverging = false;             ///< the last full window was over the bound
+  int window_updates = 0;             ///< updates now in the window
+  int window_dof = 0;                 ///< their measurement dimensions, summed
+  double window_nis = 0.0;            ///< their (clipped) NIS, summed
+  double window_bound = 0.0;          ///< the bound of the last full window
+};
+
+namespace detail {
+/// Throws std::invalid_argument("kf::covariance_health: " + the formatted message). snprintf, not
+/// string concatenation: GCC 12 at -O3 warns falsely (-Wrestrict) on std::string's operator+.
+template <class... Args>
+[[noreturn]] void invalid_health(const char* format, Args... args) {
+  char what[192];
+  std::snprintf(what, sizeof what, format, args...);
+  throw std::invalid_argument(std::string("kf::covariance_health: ") + what);
+}
+
+template <int N, class Scalar>
+void validate(const covariance_health<N, Scalar>& h) {
+  for (int i = 0; i < N; ++i) {
+    const double floor = static_cast<double>(h.variance_floor[i]);
+    const double ceiling = static_cast<double>(h.variance_ceiling[i]);
+    if (!(std::isfinite(floor) && floor >= 0.0))
+      invalid_health("variance_floor[%d] must be finite and >= 0, got %g", i, floor);
+    if (!(ceiling > 0.0))
+      invalid_health("variance_ceiling[%d] must be > 0 (+inf for none), got %g", i, ceiling);
+    if (!(floor <= ceiling))
+      invalid_health("variance_floor[%d] = %g exceeds variance_ceiling[%d] = %g", i, floor, i,
+                     ceiling);
+  }
+  if (!(h.nis_window >= 0 && h.nis_window <= h.max_nis_window))
+    invalid_health("nis_window must be in [0, %d], got %d", h.max_nis_window, h.nis_window);
+  if (!(h.divergence_probability > 0.0 && h.divergence_probability < 1.0))
+    invalid_health("divergence_probability must be in (0, 1), got %g", h.divergence_probability);
+  if (!(std::isfinite(h.divergence_inflation) && h.divergence_inflation >= 1.0))
+    invalid_health("divergence_inflation must be finite and >= 1, got %g", h.divergence_inflation);
+}
+}  // namespace detail
+
+/// A filter (kf::ekf, kf::ukf, kf::sr_ekf or kf::sr_ukf) under a covariance_health policy. It has
+/// the filter's predict and update, with the same results; after every accepted step it applies
+/// the policy:
+///
+/// - a variance outside [floor, ceiling] is set to the bound by the congruence P ← D P D, with
+///   dᵢ = √(boundᵢ / Pᵢᵢ) for a clamped variance and 1 for the others. It keeps every correlation
+///   coefficient and keeps P symmetric positive definite; a square-root filter's factor becomes
+///   D S, still lower-triangular with a positive diagonal, at O(N²) cost.
+/// - the NIS of every update that got as far as its NIS (accepted or gated: a diverging filter
+///   gates everything) enters the window, each one counted up to χ²_{1−10⁻⁶}(m): a single wild
+///   outlier is the gate's business, not evidence of divergence. When the window is full and its
+///   sum exceeds χ²_p(Σ m), divergence is flagged, P is inflated by divergence_inflation and the
+///   window starts again.
+///
+/// A rejected step changes nothing, as with the bare filter. No heap: the window is an array.
+template <class Filter>
+class guarded_filter {
+ public:
+  using filter_type = Filter;
+  using state = typename Filter::state;
+  using scalar = typename Filter::scalar;
+  static constexpr int N = Filter::N;
+  using covariance = typename Filter::covariance;
+  using policy_type = covariance_health<N, scalar>;
+  static constexpr bool square_root = requires(const Filter& f) { f.sqrt_P(); };
+
+  /// Wraps a filter. Throws std::invalid_argument, naming the field, for a policy out of range.
+  guarded_filter(Filter filter, const policy_type& policy)
+      : filter_(std::move(filter)), policy_(validated(policy)) {
+    for (int m = 1; m < static_cast<int>(nis_clip_.size()); ++m)
+      nis_clip_[static_cast<std::size_t>(m)] = chi_square_quantile(1.0 - 1e-6, m);
+  }
+
+  /// The filter's predict (same arguments, same result), then the variance bounds.
+  template <class... Args>
+  predict_result predict(const Args&... args) {
+    const predict_result r = filter_.predict(args...);
+    if (r) enforce_bounds();
+    return r;
+  }
+
+  /// The filter's update (same arguments, same result), then the monitor and the bounds.
+  template <class Measurement, class Z>
+  auto update(const Measurement& model, const Z& z) {
+    auto r = filter_.update(model, z);
+    if (r.status == status::accepted || r.status == status::gated)
+      if (monitor(static_cast<double>(r.nis), static_cast<int>(r.innovation.size()))) inflate();
+    if (r) enforce_bounds();
+    return r;
+  }
+
+  const state& x() const { return filter_.x(); }
+  decltype(auto) P() const { return filter_.P(); }
+  const covariance& sqrt_P() const requires square_root { return filter_.sqrt_P(); }
+  const Filter& filter() const { return filter_; }
+  const policy_type& policy() const { return policy_; }
+  const health_report& health() const { return report_; }
+
+ private:
+  static const policy_type& validated(const policy_type& policy) {
+    detail::validate(policy);
+    return policy;
+  }
+
+  vector<N, scalar> variances() const {
+    if constexpr (square_root)
+      return filter_.sqrt_P().rowwise().squaredNorm();
+    else
+      return filter_.P().diagonal();
+  }
+
+  /// P ← D P D (S ← D S). False when the filter refuses the result (it then keeps its own).
+  bool rescale(const vector<N, scalar>& d) {
+    status s;
+    if constexpr (square_root)
+      s = filter_.reset_sqrt(filter_.x(), covariance(d.asDiagonal() * filter_.sqrt_P()));
+    else
+      s = filter_.reset(filter_.x(), covariance(filter_.P().array() * (d * d.transpose()).array()));
+    if (s != status::accepted) ++report_.refused_corrections;
+    return s == status::accepted;
+  }
+
+  void enforce_bounds() {
+    const vector<N, scalar> var = variances();
+    vector<N, scalar> d = vector<N, scalar>::Ones();
+    bool raised = false;
+    bool lowered = false;
+    for (int i = 0; i < N; ++i) {
+      if (var[i] < policy_.variance_floor[i]) {
+        d[i] = std::sqrt(policy_.variance_floor[i] / var[i]);
+        raised = true;
+      } else if (var[i] > policy_.variance_ceiling[i]) {
+        d[i] = std::sqrt(policy_.variance_ceiling[i] / var[i]);
+        lowered = true;
+      }
+    }
+    if (!(raised || lowered) || !rescale(d)) return;
+    report_.floor_corrections += raised;
+    report_.ceiling_corrections += lowered;
+  }
+
+  void inflate() {
+    if (!(policy_.divergence_inflation > 1.0)) return;
+    const vector<N, scalar> d =
+        vector<N, scalar>::Constant(static_cast<scalar>(std::sqrt(policy_.divergence_inflation)));
+    if (rescale(d)) ++report_.inflations;
+  }
+
+  /// Enters one NIS; true when a full window crosses the bound (the window is then emptied).
+  bool monitor(double nis, int m) {
+    const int W = policy_.nis_window;
+    if (W == 0) return false;
+    const double clip = m < static_cast<int>(nis_clip_.size())
+                            ? nis_clip_[static_cast<std::size_t>(m)]
+                            : chi_square_quantile(1.0 - 1e-6, m);
+    const auto slot = static_cast<std::size_t>(next_);
+    window_nis_[slot] = std::isnan(nis) ? clip : std::min(nis, clip);
+    window_dof_[slot] = m;
+    next_ = (next_ + 1) % W;
+    report_.window_updates = std::min(report_.window_updates + 1, W);
+    // Summed afresh (at most 256 additions): a running sum would drift by rounding over hours.
+    double sum = 0.0;
+    int dof = 0;
+    for (int i = 0; i < report_.window_updates; ++i) {
+      sum += window_nis_[static_cast<std::size_t>(i)];
+      dof += window_dof_[static_cast<std::size_t>(i)];
+    }
+    report_.window_nis = sum;
+    report_.window_dof = dof;
+    if (report_.window_updates < W) return false;
+    if (dof != bound_dof_) {  // the χ² quantile is recomputed only when the dimensions change
+      bound_dof_ = dof;
+      bound_ = chi_square_quantile(policy_.divergence_probability, dof);
+    }
+    report_.window_bound = bound_;
+    report_.diverging = sum > bound_;
+    if (!report_.diverging) return false;
+    ++report_.divergence_events;
+    report_.window_updates = 0;
+    next_ = 0;
+    return true;
+  }
+
+  Filter filter_;
+  policy_type policy_;
+  health_report report_;
+  std::array<double, 33> nis_clip_{};
+  std::array<double, policy_type::max_nis_window> window_nis_{};
+  std::array<int, policy_type::max_nis_window> window_dof_{};
+  int next_ = 0;
+  int bound_dof_ = 0;
+  double bound_ = 0.0;
+};
+
+template <class Filter, class Policy>
+guarded_filter(Filter, Policy) -> guarded_filter<Filter>;
+
+}  // namespace kf
