@@ -33,15 +33,30 @@
 // Every heap allocation of the process, counted: malloc is interposed (glibc resolves the
 // executable's malloc first and __libc_malloc is its own), so Eigen's dynamic matrices, which
 // allocate through std::malloc rather than operator new, are counted too. duty_cycle/* reports
-// the count per iteration as `heap_allocations`.
+// the count per iteration as `heap_allocations`. Not under AddressSanitizer, whose runtime owns
+// malloc and free (an interposed malloc would hand its free pointers it never allocated): the
+// sanitizer build runs these benchmarks as smoke tests only, without the counter.
+#if defined(__SANITIZE_ADDRESS__)
+#define KF_BENCH_COUNTS_HEAP 0
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define KF_BENCH_COUNTS_HEAP 0
+#endif
+#endif
+#ifndef KF_BENCH_COUNTS_HEAP
+#define KF_BENCH_COUNTS_HEAP 1
+#endif
+
 namespace {
 std::atomic<std::size_t> heap_allocations{0};
 }
+#if KF_BENCH_COUNTS_HEAP
 extern "C" void* __libc_malloc(std::size_t size);
 extern "C" void* malloc(std::size_t size) noexcept {
   heap_allocations.fetch_add(1, std::memory_order_relaxed);
   return __libc_malloc(size);
 }
+#endif
 
 namespace {
 
@@ -229,9 +244,10 @@ void duty_cycle(benchmark::State& st) {
     update_once(f);
     benchmark::DoNotOptimize(f);
   }
-  st.counters["heap_allocations"] =
-      static_cast<double>(heap_allocations.load() - allocations_before) /
-      static_cast<double>(st.iterations());
+  if (KF_BENCH_COUNTS_HEAP)
+    st.counters["heap_allocations"] =
+        static_cast<double>(heap_allocations.load() - allocations_before) /
+        static_cast<double>(st.iterations());
 }
 
 /// One predict; the filter restarts every 100 calls (the restart's copy is 1% of the calls).
