@@ -368,16 +368,17 @@ TEST_CASE(
     "filter bitwise unchanged, and matches the table of docs/robustness.md") {
   const std::string table = render_bad_input_table();
   // Rows whose outcome does not depend on the filter, stated here as well as in the page.
-  for (const auto& [label, expected] : {std::pair{"dt = NaN", "non_finite_input"},
-                                        {"u = NaN", "non_finite_input"},
-                                        {"z holds a NaN", "non_finite_input"},
-                                        {"h returns NaN", "non_finite_model"},
-                                        {"Q symmetric, indefinite", "not_positive_definite"},
-                                        {"R symmetric, indefinite", "not_positive_definite"}}) {
+  for (const auto& row : {std::pair{"dt = NaN", "non_finite_input"},
+                          {"u = NaN", "non_finite_input"},
+                          {"z holds a NaN", "non_finite_input"},
+                          {"h returns NaN", "non_finite_model"},
+                          {"Q symmetric, indefinite", "not_positive_definite"},
+                          {"R symmetric, indefinite", "not_positive_definite"}}) {
+    // Named copies: doctest's CAPTURE is a lambda, which cannot capture a structured binding.
+    const std::string label = row.first;
+    const std::string cell = std::string(" `") + row.second + "` |";
     CAPTURE(label);
-    CHECK(table.find(std::string("| ") + label + " | `" + expected + "` | `" + expected + "` | `" +
-                     expected + "` | `" + expected + "` | `" + expected + "` |") !=
-          std::string::npos);
+    CHECK(table.find("| " + label + " |" + cell + cell + cell + cell + cell) != std::string::npos);
   }
   const std::string documented = documented_bad_input_table();
   if (documented != table) MESSAGE("the table as measured, for docs/robustness.md:\n" << table);
