@@ -217,8 +217,9 @@ TEST_CASE_TEMPLATE(
   MESSAGE("mean NEES (2 for a consistent filter): tuned "
           << tuned.mean_nees << ", mistuned " << mistuned.mean_nees << ", mistuned and inflating "
           << rescued.mean_nees);
-  // A consistent filter crosses the 0.999 bound about once per thousand updates (the windows
-  // overlap, so crossings cluster): 2 expected here; 8 would be a broken bound.
+  // A consistent filter crosses the 0.999 bound at most about once per thousand updates (the
+  // windows overlap and restart, and the clipping lowers the sums): at most ~2 here; 8 would
+  // be a broken bound. Measured: 0.
   CHECK(tuned.health.divergence_events <= 8);
   CHECK(tuned.mean_nees < 3);
   CHECK(tuned.health.inflations == 0);
@@ -228,7 +229,7 @@ TEST_CASE_TEMPLATE(
   CHECK(mistuned.mean_nees > 20);
   CHECK(mistuned.health.inflations == 0);
   // ...and inflation, which resets P but cannot correct Q (the Riccati recursion brings P back to
-  // the mistuned steady state within a few updates), improves it only in part: measured 3.1×.
+  // the mistuned steady state within a few updates), improves it only in part: measured 3.0×.
   CHECK(rescued.health.inflations == rescued.health.divergence_events);
   CHECK(rescued.health.inflations > 0);
   CHECK(rescued.mean_nees < mistuned.mean_nees / 2);
@@ -276,6 +277,45 @@ TEST_CASE_TEMPLATE(
   CHECK(guarded.health().inflations > 0);
   // Measured: bare 0.28 m/s, guarded 0.044 m/s after 2 inflations.
   CHECK(guarded_error < bare_error / 4);
+}
+
+TEST_CASE(
+    "gated updates enter the monitor: one outlier does not raise divergence, a run of them "
+    "inflates P, within its ceiling") {
+  kf::covariance_health<2> policy;
+  policy.nis_window = 10;
+  policy.divergence_inflation = 100.0;
+  policy.variance_ceiling = kf::vector<2>{0.5, 10.0};
+  kf::guarded_filter filter{
+      kf::ekf{constant_velocity{}, kf::vector<2>{0.0, 1.0}, kf::matrix<2, 2>::Identity(),
+              kf::filter_options{.gate_probability = 0.999}},
+      policy};
+  kf::random_generator rng(41);
+  cv_truth truth(0.1, 0.1);
+  const auto step = [&](double offset) {
+    truth.step(rng);
+    REQUIRE(filter.predict(0.1));
+    return filter.update(position_fix{}, kf::vector<1>{truth.fix(rng)[0] + offset}).status;
+  };
+  for (int k = 0; k < 50; ++k) REQUIRE(step(0.0) == kf::status::accepted);
+  // One 100 m outlier among ordinary fixes: gated, and clipped at χ²₀.₉₉(1) = 6.6 in the window.
+  CHECK(step(100.0) == kf::status::gated);
+  for (int k = 0; k < 30; ++k) REQUIRE(step(0.0) == kf::status::accepted);
+  CHECK(filter.health().divergence_events == 0);
+  // A 100 m jump that lasts: every fix gated, the window fills at the clip and crosses its bound.
+  const kf::matrix<2, 2> P_before = filter.P();
+  int gated = 0;
+  while (filter.health().divergence_events == 0 && gated < 20)
+    gated += step(100.0) == kf::status::gated;
+  // One clipped NIS (6.6) with nine ordinary ones stays below χ²₀.₉₉₉(10) = 29.6, as above;
+  // ten clipped ones (66) are always over it. Measured: the third crosses.
+  CHECK(gated >= 2);
+  CHECK(gated <= 10);
+  CHECK(filter.health().inflations == 1);
+  CHECK(filter.P()(0, 0) > 1.5 * P_before(0, 0));
+  CHECK(filter.P()(0, 0) <= 0.5 * (1 + bound_rel_tol));  // the ceiling holds after the inflation
+  CHECK(filter.health().window_updates == 0);
+  CHECK(filter.health().window_nis == 0.0);
 }
 
 TEST_CASE("a covariance_health policy out of range is rejected, naming the field") {

@@ -316,10 +316,16 @@ std::string run_row(int index, bool downdate_form) {
     status = result.status;
     if (result) {
       CHECK(result.nis >= 0);  // never NaN on an accepted update
-      if (huge_z) CHECK(result.nis == infinity);
+      if (huge_z) {
+        // H = I, P0 = 0.25 I, R₀₀ = 0.25: K₀₀ = 1/2, so x₀ = 1 + (z₀ − 1)/2 in every filter (the
+        // square-root ones whiten the overflowing innovation after scaling it).
+        CHECK(result.nis == infinity);
+        CHECK(near(filter.x()[0], 1 + 0.5 * (row.value - 1), 0, 1e-12));
+        CHECK(near(filter.x()[1], 2.0, 0, 1e-12));
+      }
       if (huge_P0) {
         // The fix takes the position variance from 1e300 to R₀₀ = 0.25 (to a relative 1e-300
-        // in exact arithmetic): the Householder triangularisation must not overflow on the way.
+        // in exact arithmetic): a filter that accepts it must have got there.
         CHECK(near(filter.P()(0, 0), 0.25, 0, 1e-12));
       }
     }
@@ -395,12 +401,14 @@ TEST_CASE("the Householder triangularisation does not overflow below DBL_MAX") {
     const kf::matrix<2, 2> T = kf::detail::lower_triangularize(A);
     const kf::matrix<2, 2> expected{{std::sqrt(2.0) * b, 0.0},
                                     {b / std::sqrt(2.0), std::sqrt(b * b / 2 + 1.0)}};
-    // About ten roundings of numbers near 1 after scaling.
+    // About ten roundings relative to b; for a subnormal b the rounding is absolute, a few
+    // subnormal ulps.
     constexpr double tol = 1e-14;
+    const double abs_tol = 8 * std::numeric_limits<double>::denorm_min();
     CHECK(T.allFinite());
-    CHECK(near(T(0, 0), expected(0, 0), 0, tol));
-    CHECK(near(T(1, 0), expected(1, 0), 0, tol));
-    if (b * b / 2 + 1.0 < infinity) CHECK(near(T(1, 1), expected(1, 1), 0, tol));
+    CHECK(near(T(0, 0), expected(0, 0), abs_tol, tol));
+    CHECK(near(T(1, 0), expected(1, 0), abs_tol, tol));
+    if (b * b / 2 + 1.0 < infinity) CHECK(near(T(1, 1), expected(1, 1), abs_tol, tol));
   }
 }
 

@@ -40,8 +40,8 @@ struct covariance_health {
   int nis_window = 0;
   /// The monitor flags divergence when the NIS summed over a full window exceeds the p-quantile
   /// of χ² with the window's summed measurement dimension: for a consistent filter the sum is
-  /// χ²-distributed with that many degrees of freedom, so p = 0.999 raises a false alarm about
-  /// once in a thousand updates.
+  /// χ²-distributed with that many degrees of freedom (a little less with the clipping below), so
+  /// p = 0.999 raises a false alarm at most about once in a thousand updates.
   double divergence_probability = 0.999;
   /// On divergence, P ← λ P with this λ (1: report only), and the window starts again.
   double divergence_inflation = 1.0;
@@ -55,7 +55,7 @@ struct health_report {
   long long inflations = 0;           ///< times P was inflated after a divergence event
   long long refused_corrections = 0;  ///< corrections the filter refused (P not representable)
   bool diverging = false;             ///< the last full window was over the bound
-  int window_updates = 0;             ///< updates now in the window
+  int window_updates = 0;             ///< updates now in the window (0 after an event)
   int window_dof = 0;                 ///< their measurement dimensions, summed
   double window_nis = 0.0;            ///< their (clipped) NIS, summed
   double window_bound = 0.0;          ///< the bound of the last full window
@@ -94,20 +94,23 @@ void validate(const covariance_health<N, Scalar>& h) {
 }  // namespace detail
 
 /// A filter (kf::ekf, kf::ukf, kf::sr_ekf or kf::sr_ukf) under a covariance_health policy. It has
-/// the filter's predict and update, with the same results; after every accepted step it applies
-/// the policy:
+/// the filter's predict and update, with the same results, and applies the policy after them:
 ///
-/// - a variance outside [floor, ceiling] is set to the bound by the congruence P ← D P D, with
-///   dᵢ = √(boundᵢ / Pᵢᵢ) for a clamped variance and 1 for the others. It keeps every correlation
+/// - after every accepted step, a variance outside [floor, ceiling] (by more than 4ε relative,
+///   the rounding of a previous clamp) is set to its bound by the congruence P ← D P D, with
+///   dᵢ = √boundᵢ / √Pᵢᵢ for a clamped variance and 1 for the others. It keeps every correlation
 ///   coefficient and keeps P symmetric positive definite; a square-root filter's factor becomes
 ///   D S, still lower-triangular with a positive diagonal, at O(N²) cost.
 /// - the NIS of every update that got as far as its NIS (accepted or gated: a diverging filter
-///   gates everything) enters the window, each one counted up to χ²_{1−10⁻⁶}(m): a single wild
-///   outlier is the gate's business, not evidence of divergence. When the window is full and its
-///   sum exceeds χ²_p(Σ m), divergence is flagged, P is inflated by divergence_inflation and the
-///   window starts again.
+///   gates everything) enters the window, each one counted up to χ²_{0.99}(m): one outlier, the
+///   gate's business, must not look like divergence, while a diverging filter's NIS sits at the
+///   clip. When the window is full and its sum exceeds χ²_p(Σ m), divergence is flagged, P is
+///   inflated by divergence_inflation, the bounds are applied and the window starts again. A run
+///   of gated updates can so end in an inflation: the update itself changed nothing, the policy
+///   then acted on what the window showed.
 ///
-/// A rejected step changes nothing, as with the bare filter. No heap: the window is an array.
+/// A step the filter rejects (other than a gated update completing a divergent window) changes
+/// nothing, as with the bare filter. No heap: the window is an array.
 template <class Filter>
 class guarded_filter {
  public:
@@ -123,7 +126,7 @@ class guarded_filter {
   guarded_filter(Filter filter, const policy_type& policy)
       : filter_(std::move(filter)), policy_(validated(policy)) {
     for (int m = 1; m < static_cast<int>(nis_clip_.size()); ++m)
-      nis_clip_[static_cast<std::size_t>(m)] = chi_square_quantile(1.0 - 1e-6, m);
+      nis_clip_[static_cast<std::size_t>(m)] = chi_square_quantile(nis_clip_probability, m);
   }
 
   /// The filter's predict (same arguments, same result), then the variance bounds.
@@ -138,9 +141,13 @@ class guarded_filter {
   template <class Measurement, class Z>
   auto update(const Measurement& model, const Z& z) {
     auto r = filter_.update(model, z);
-    if (r.status == status::accepted || r.status == status::gated)
-      if (monitor(static_cast<double>(r.nis), static_cast<int>(r.innovation.size()))) inflate();
-    if (r) enforce_bounds();
+    const bool diverged =
+        (r.status == status::accepted || r.status == status::gated) &&
+        monitor(static_cast<double>(r.nis), static_cast<int>(r.innovation.size()));
+    if (diverged && inflate())
+      enforce_bounds();  // the inflation may cross a ceiling
+    else if (r)
+      enforce_bounds();
     return r;
   }
 
@@ -180,12 +187,16 @@ class guarded_filter {
     vector<N, scalar> d = vector<N, scalar>::Ones();
     bool raised = false;
     bool lowered = false;
+    // A clamped variance comes back within a few ulps of its bound; 4ε of slack keeps the next
+    // step from counting that rounding as another correction. √bound/√var, not √(bound/var):
+    // the quotient of a tiny variance would overflow.
+    const scalar slack = scalar(4) * std::numeric_limits<scalar>::epsilon();
     for (int i = 0; i < N; ++i) {
-      if (var[i] < policy_.variance_floor[i]) {
-        d[i] = std::sqrt(policy_.variance_floor[i] / var[i]);
+      if (var[i] < policy_.variance_floor[i] * (scalar(1) - slack)) {
+        d[i] = std::sqrt(policy_.variance_floor[i]) / std::sqrt(var[i]);
         raised = true;
-      } else if (var[i] > policy_.variance_ceiling[i]) {
-        d[i] = std::sqrt(policy_.variance_ceiling[i] / var[i]);
+      } else if (var[i] > policy_.variance_ceiling[i] * (scalar(1) + slack)) {
+        d[i] = std::sqrt(policy_.variance_ceiling[i]) / std::sqrt(var[i]);
         lowered = true;
       }
     }
@@ -194,11 +205,14 @@ class guarded_filter {
     report_.ceiling_corrections += lowered;
   }
 
-  void inflate() {
-    if (!(policy_.divergence_inflation > 1.0)) return;
+  /// P ← λ P; true when P was inflated.
+  bool inflate() {
+    if (!(policy_.divergence_inflation > 1.0)) return false;
     const vector<N, scalar> d =
         vector<N, scalar>::Constant(static_cast<scalar>(std::sqrt(policy_.divergence_inflation)));
-    if (rescale(d)) ++report_.inflations;
+    if (!rescale(d)) return false;
+    ++report_.inflations;
+    return true;
   }
 
   /// Enters one NIS; true when a full window crosses the bound (the window is then emptied).
@@ -207,7 +221,7 @@ class guarded_filter {
     if (W == 0) return false;
     const double clip = m < static_cast<int>(nis_clip_.size())
                             ? nis_clip_[static_cast<std::size_t>(m)]
-                            : chi_square_quantile(1.0 - 1e-6, m);
+                            : chi_square_quantile(nis_clip_probability, m);
     const auto slot = static_cast<std::size_t>(next_);
     window_nis_[slot] = std::isnan(nis) ? clip : std::min(nis, clip);
     window_dof_[slot] = m;
@@ -232,9 +246,14 @@ class guarded_filter {
     if (!report_.diverging) return false;
     ++report_.divergence_events;
     report_.window_updates = 0;
+    report_.window_nis = 0.0;
+    report_.window_dof = 0;
     next_ = 0;
     return true;
   }
+
+  /// Each NIS enters the window clipped at its χ²(m) quantile of this probability.
+  static constexpr double nis_clip_probability = 0.99;
 
   Filter filter_;
   policy_type policy_;

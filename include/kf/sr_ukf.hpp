@@ -152,6 +152,10 @@ class sr_ukf {
     }
 
     matrix<M, M, scalar> Syy = triangularize(dZ, *sqrt_R);
+    if (!detail::finite(Syy)) {  // out before the centre term, which would only fail on it
+      result.status = status::non_finite_model;
+      return result;
+    }
     result.status = center_update(Syy, meas(dZ.col(0)), status::not_positive_definite);
     if (result.status != status::accepted) return result;
     result.innovation_covariance = Syy * Syy.transpose();
