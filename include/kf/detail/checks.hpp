@@ -73,12 +73,20 @@ bool plausible_covariance(const Eigen::MatrixBase<Derived>& A) {
 }
 
 /// Symmetric positive semi-definite within rounding, as a process noise Q must be: plausible, and
-/// (unless diagonal, when the non-negative diagonal settles it) a Cholesky factorisation whose
-/// pivots are nowhere clearly negative (psd_cholesky).
+/// either diagonally dominant (Aⱼⱼ ≥ Σᵢ≠ⱼ |Aᵢⱼ| in every column: PSD by Gershgorin's theorem, an
+/// O(N²) test without square roots that settles a diagonal or nearly diagonal Q) or factored by a
+/// Cholesky whose pivots are nowhere clearly negative (psd_cholesky). It runs in every predict of
+/// the covariance forms: the Cholesky alone was 14 % of the hydrofoil EKF's predict.
 template <class Scalar, int N>
 bool is_psd(const matrix<N, N, Scalar>& A) {
   if (!finite(A) || !plausible_covariance(A)) return false;
-  if (A.isDiagonal(Scalar(0))) return true;
+  bool dominant = true;  // accumulated without early exits, so that the loop vectorises
+  for (int j = 0; j < N; ++j) {
+    Scalar off = Scalar(0);
+    for (int i = 0; i < N; ++i) off += i == j ? Scalar(0) : std::abs(A(i, j));
+    dominant &= A(j, j) >= off;
+  }
+  if (dominant) return true;
   matrix<N, N, Scalar> L;
   return psd_cholesky(A, L);
 }
