@@ -11,6 +11,8 @@
 #include <cstdio>
 #include <cstdlib>
 
+#include "kf/detail/checks.hpp"
+#include "kf/detail/cholesky.hpp"
 #include "kf/detail/products.hpp"
 #include "kf/ekf.hpp"
 #include "kf/random.hpp"
@@ -148,6 +150,60 @@ void sandwich_kf(benchmark::State& st) {
   }
 }
 
+/// The finiteness check of every filter step, kf's vectorised sum against Eigen's allFinite(),
+/// on an N × N covariance (three such checks run per EKF predict).
+template <int N>
+void finite_kf(benchmark::State& st) {
+  kf::matrix<N, N> P = system<N>().P0;
+  for (auto _ : st) {
+    benchmark::DoNotOptimize(P);
+    bool ok = kf::detail::finite(P);
+    benchmark::DoNotOptimize(ok);
+  }
+}
+template <int N>
+void finite_eigen(benchmark::State& st) {
+  kf::matrix<N, N> P = system<N>().P0;
+  for (auto _ : st) {
+    benchmark::DoNotOptimize(P);
+    bool ok = P.allFinite();
+    benchmark::DoNotOptimize(ok);
+  }
+}
+
+/// The process-noise check of every covariance-form predict: kf::detail::is_psd on a diagonal Q
+/// (settled by the Gershgorin test) and on a dense one (the Cholesky decides), against the
+/// rounding-tolerant Cholesky alone.
+template <int N>
+void is_psd_diagonal(benchmark::State& st) {
+  kf::matrix<N, N> Q = system<N>().process.Qd.diagonal().asDiagonal();
+  for (auto _ : st) {
+    benchmark::DoNotOptimize(Q);
+    bool ok = kf::detail::is_psd(Q);
+    benchmark::DoNotOptimize(ok);
+  }
+}
+template <int N>
+void is_psd_dense(benchmark::State& st) {
+  kf::matrix<N, N> Q = system<N>().P0;
+  for (auto _ : st) {
+    benchmark::DoNotOptimize(Q);
+    bool ok = kf::detail::is_psd(Q);
+    benchmark::DoNotOptimize(ok);
+  }
+}
+template <int N>
+void psd_cholesky_only(benchmark::State& st) {
+  kf::matrix<N, N> Q = system<N>().process.Qd.diagonal().asDiagonal();
+  kf::matrix<N, N> L;
+  for (auto _ : st) {
+    benchmark::DoNotOptimize(Q);
+    bool ok = kf::detail::psd_cholesky(Q, L);
+    benchmark::DoNotOptimize(ok);
+    benchmark::DoNotOptimize(L);
+  }
+}
+
 template <class P>
 using ekf = kf::ekf<P>;
 template <class P>
@@ -195,5 +251,11 @@ KF_LINEAR_BENCH(2);
 KF_LINEAR_BENCH(6);
 KF_LINEAR_BENCH(13);
 KF_LINEAR_BENCH(30);
+
+BENCHMARK(finite_kf<13>)->Name("checks/finite_kf/13");
+BENCHMARK(finite_eigen<13>)->Name("checks/finite_eigen_allFinite/13");
+BENCHMARK(is_psd_diagonal<13>)->Name("checks/is_psd_gershgorin_diagonal_Q/13");
+BENCHMARK(is_psd_dense<13>)->Name("checks/is_psd_cholesky_dense_Q/13");
+BENCHMARK(psd_cholesky_only<13>)->Name("checks/psd_cholesky_alone/13");
 
 }  // namespace

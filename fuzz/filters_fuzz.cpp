@@ -387,9 +387,7 @@ struct start {
 // The invariants.
 
 template <class Filter>
-constexpr bool is_square_root = requires(const Filter& f) {
-  f.sqrt_P();
-};
+constexpr bool is_square_root = kf::square_root_filter<Filter>;
 
 /// What a rejected step must leave bitwise unchanged: x and P, or x and the factor S.
 template <class Filter>

@@ -638,3 +638,40 @@ TEST_CASE("float models run through the unscented filters") {
   CHECK(near(a.P().cast<double>(), c.P().cast<double>(), 0, float_rel_tol));
   CHECK(near(a.x().cast<double>(), b.x().cast<double>(), 0, float_rel_tol));
 }
+
+// A scheme whose non-centre covariance weights are negative: a valid unscented transform for the
+// conventional UKF (its sums take any sign), but one whose square roots do not exist. kf::sr_ukf
+// and its unscented RTS smoother share one implementation of the square-root sigma-point steps
+// (kf/detail/sigma_square_root.hpp): the filter refuses the scheme at construction, naming it,
+// so no smoother can be built over one it would have had to round to zero.
+struct negative_outer_weights {
+  template <int N>
+  static constexpr int count = 2 * N + 1;
+  void validate(int) const {}
+  template <int N, class Scalar = double>
+  kf::sigma_weights<N, 2 * N + 1, Scalar> weights() const {
+    kf::sigma_weights<N, 2 * N + 1, Scalar> w;
+    // Wm sums to 1 and 2 γ² Wcᵢ = 1 fails on purpose only in sign: Wcᵢ = −1/(2N), γ² = N.
+    w.Wm.setConstant(Scalar(1) / Scalar(2 * N));
+    w.Wm[0] = 0;
+    w.Wc.setConstant(-Scalar(1) / Scalar(2 * N));
+    w.Wc[0] = 2;
+    w.gamma = std::sqrt(Scalar(N));
+    return w;
+  }
+};
+
+TEST_CASE("sr_ukf refuses a scheme with a negative non-centre covariance weight, naming it") {
+  const linear_process<2> process;
+  const kf::vector<2> x0 = kf::vector<2>::Zero();
+  const kf::matrix<2, 2> P0 = kf::matrix<2, 2>::Identity();
+  std::string message;
+  try {
+    kf::sr_ukf filter{process, x0, P0, negative_outer_weights{}};
+  } catch (const std::invalid_argument& e) {
+    message = e.what();
+  }
+  CHECK(message.starts_with("kf::sr_ukf: the scheme's covariance weights Wc must be non-negative"));
+  // The conventional UKF takes it: its covariance sums need no square roots.
+  CHECK_NOTHROW(kf::ukf{process, x0, P0, negative_outer_weights{}});
+}

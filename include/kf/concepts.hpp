@@ -213,4 +213,61 @@ template <class M>
 concept linearizable_measurement_model = measurement_model<M> &&
     (has_observation_jacobian<M> || has_differentiable_observation<M>);
 
+// ---------------------------------------------------------------------------------------------
+// Filters.
+
+/// How a filter keeps its covariance.
+enum class covariance_storage {
+  covariance,             ///< P itself (kf::ekf)
+  covariance_and_factor,  ///< P and its lower Cholesky factor L, kept in step (kf::ukf: its sigma
+                          ///< points need L, and factoring each new P is also its definiteness
+                          ///< check)
+  factor,                 ///< only the lower-triangular S with P = S Sᵀ (kf::sr_ekf, kf::sr_ukf)
+};
+
+/// What kf knows of a filter type, declared once beside each filter: `process_type`, `name` (for
+/// messages), `storage` (a kf::covariance_storage), `square_root` (storage is the factor S) and
+/// `scheme_type` (its sigma-point scheme, or void for the linearising filters). The smoothers,
+/// kf::guarded_filter, kf::forward_pass and the tests read it instead of guessing from members.
+/// A type that is not a kf filter has an empty one.
+template <class Filter>
+struct filter_traits {};
+
+namespace detail {
+/// P from what a filter stores: P itself, or S Sᵀ formed from the factor.
+template <bool SquareRoot, class Covariance>
+decltype(auto) covariance_from(const Covariance& stored) {
+  if constexpr (SquareRoot) {
+    return Covariance(stored * stored.transpose());
+  } else {
+    return (stored);
+  }
+}
+}  // namespace detail
+
+/// A kf filter: kf::ekf, kf::ukf, kf::sr_ekf or kf::sr_ukf (or a filter of one's own that
+/// specialises kf::filter_traits and has their public shape).
+template <class F>
+concept filter_like = requires {
+  typename filter_traits<F>::process_type;
+  { filter_traits<F>::square_root } -> std::convertible_to<bool>;
+  typename filter_traits<F>::scheme_type;
+}
+&&requires(const F& f) {
+  typename F::state;
+  typename F::covariance;
+  typename F::input;
+  f.x();
+  f.model();
+};
+
+/// A square-root filter (kf::sr_ekf, kf::sr_ukf): it carries S with P = S Sᵀ as `sqrt_P()`.
+template <class F>
+concept square_root_filter = filter_like<F> && filter_traits<F>::square_root;
+
+/// An unscented filter (kf::ukf, kf::sr_ukf): it has a sigma-point scheme and its weights.
+template <class F>
+concept unscented_filter =
+    filter_like<F> && !std::is_void_v<typename filter_traits<F>::scheme_type>;
+
 }  // namespace kf

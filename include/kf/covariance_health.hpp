@@ -20,6 +20,7 @@
 #include <utility>
 
 #include "kf/chi_square.hpp"
+#include "kf/concepts.hpp"
 #include "kf/result.hpp"
 #include "kf/types.hpp"
 
@@ -120,7 +121,7 @@ class guarded_filter {
   static constexpr int N = Filter::N;
   using covariance = typename Filter::covariance;
   using policy_type = covariance_health<N, scalar>;
-  static constexpr bool square_root = requires(const Filter& f) { f.sqrt_P(); };
+  static constexpr bool square_root = filter_traits<Filter>::square_root;
 
   /// Wraps a filter. Throws std::invalid_argument, naming the field, for a policy out of range.
   guarded_filter(Filter filter, const policy_type& policy)

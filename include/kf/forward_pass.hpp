@@ -20,30 +20,6 @@
 
 namespace kf {
 
-/// A kf filter: kf::ekf, kf::ukf, kf::sr_ekf or kf::sr_ukf (or one with their public shape).
-template <class F>
-concept filter_like = requires(const F& f) {
-  typename F::process_type;
-  typename F::state;
-  typename F::covariance;
-  typename F::input;
-  f.x();
-  f.model();
-};
-
-/// A square-root filter (kf::sr_ekf, kf::sr_ukf): it carries S with P = S Sᵀ as `sqrt_P()`.
-template <class F>
-concept square_root_filter = filter_like<F> && requires(const F& f) {
-  { f.sqrt_P() } -> std::same_as<const typename F::covariance&>;
-};
-
-/// An unscented filter (kf::ukf, kf::sr_ukf): it has a sigma-point scheme and its weights.
-template <class F>
-concept unscented_filter = filter_like<F> && requires(const F& f) {
-  typename F::scheme_type;
-  f.weights();
-};
-
 /// A Gaussian estimate as a filter of type Filter carries it: x with P (kf::ekf, kf::ukf) or with
 /// the lower-triangular S of P = S Sᵀ (kf::sr_ekf, kf::sr_ukf). The accessors are the filter's.
 /// A default-constructed estimate is NaN throughout: it is what a failed smoothing step leaves,
@@ -70,13 +46,7 @@ class gaussian_estimate {
   const state& x() const { return x_; }
 
   /// P: the stored matrix, or S Sᵀ formed on request for a square-root filter.
-  std::conditional_t<square_root, covariance, const covariance&> P() const {
-    if constexpr (square_root) {
-      return stored_ * stored_.transpose();
-    } else {
-      return stored_;
-    }
-  }
+  decltype(auto) P() const { return detail::covariance_from<square_root>(stored_); }
 
   /// The lower-triangular factor S with P = S Sᵀ (square-root filters only).
   const covariance& sqrt_P() const requires square_root { return stored_; }

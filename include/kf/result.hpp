@@ -18,9 +18,11 @@ enum class status {
   non_finite_model,       ///< f, h, a Jacobian, Q or R returned NaN or Inf
   not_positive_definite,  ///< Q, R, the innovation covariance S or the new P is not SPD
   ill_conditioned,        ///< S is too ill-conditioned for the conventional form to be trusted
-  factorization_failed,   ///< a Cholesky/QR factorisation of the sigma points or a factor failed
-  downdate_failed,        ///< a square-root Cholesky downdate would make the factor indefinite
-  gated,                  ///< the NIS exceeded the chi-square gate; the measurement is an outlier
+  /// No longer returned by kf's filters: a predicted covariance that cannot be factored is
+  /// not_positive_definite in all four (docs/robustness.md). Kept so that code naming it compiles.
+  factorization_failed,
+  downdate_failed,  ///< a square-root Cholesky downdate would make the factor indefinite
+  gated,            ///< the NIS exceeded the chi-square gate; the measurement is an outlier
 };
 
 /// A short English name of a status, for logs and JSON.

@@ -17,8 +17,8 @@
 #include "kf/concepts.hpp"
 #include "kf/detail/checks.hpp"
 #include "kf/detail/cholesky.hpp"
-#include "kf/detail/cholesky_update.hpp"
 #include "kf/detail/model_access.hpp"
+#include "kf/detail/sigma_square_root.hpp"
 #include "kf/detail/square_root.hpp"
 #include "kf/forward_pass.hpp"
 #include "kf/result.hpp"
@@ -39,7 +39,8 @@ inline constexpr smoother_kind smoother_for =
 
 namespace detail {
 
-/// The sigma-point weights an unscented filter's smoother needs (nothing for the others).
+/// The sigma-point weights an unscented filter's smoother needs (nothing for the others), and
+/// for a square-root one the same square-root sigma-point steps as kf::sr_ukf's.
 template <class Filter, bool = unscented_filter<Filter>>
 struct smoother_weights {
   explicit smoother_weights(const Filter&) {}
@@ -50,16 +51,25 @@ struct smoother_weights<Filter, true> {
   using weights_type = std::remove_cvref_t<decltype(std::declval<const Filter&>().weights())>;
   using scalar = scalar_of<typename Filter::state>;
   static constexpr int points = weights_type::count;
-  static constexpr int offset = weights_type::has_center ? 1 : 0;
+  using steps_type = sigma_square_root<weights_type::dimension, points, scalar>;
 
-  explicit smoother_weights(const Filter& filter) : w(filter.weights()) {
-    // √Wcᵢ of the non-centre points enter the square-root smoother's QR; kf::sr_ukf guarantees
-    // them non-negative (the conventional smoother never reads them).
-    for (int i = 0; i < points; ++i) sqrt_Wc[i] = w.Wc[i] > scalar(0) ? std::sqrt(w.Wc[i]) : 0;
-  }
+  explicit smoother_weights(const Filter& filter)
+      : w(filter.weights()), steps(make_steps(filter.weights())) {}
 
   weights_type w;
-  vector<points, scalar> sqrt_Wc = vector<points, scalar>::Zero();
+  /// √Wcᵢ and the centre weight, for the square-root smoother's QR (square-root filters only:
+  /// the conventional smoother never reads them, and its scheme's weights need not have roots).
+  [[no_unique_address]] std::conditional_t<square_root_filter<Filter>, steps_type, absent> steps;
+
+ private:
+  static auto make_steps(const weights_type& weights) {
+    if constexpr (square_root_filter<Filter>) {
+      return steps_type(weights, filter_traits<Filter>::name);
+    } else {
+      (void)weights;
+      return absent{};
+    }
+  }
 };
 
 /// One backward step of the smoother of a filter type: (x_{k|n}, P_{k|n}) from the filtered
@@ -222,9 +232,11 @@ class backward_step {
     if constexpr (square_root) {
       const auto sqrt_Q = psd_square_root(Q);
       if (!sqrt_Q) return status::not_positive_definite;
-      covariance S_pred = triangularize(dY, *sqrt_Q);
+      const auto& steps = sigma_.steps;
+      covariance S_pred = steps.triangularize(dY, *sqrt_Q);
       if (!(S_pred.diagonal().array() > scalar(0)).all()) return status::not_positive_definite;
-      if (const status s = center_update(S_pred, state(dY.col(0))); s != status::accepted) return s;
+      if (const status s = steps.center_update(S_pred, state(dY.col(0))); s != status::accepted)
+        return s;
       if (!S_pred.allFinite() || !x_pred.allFinite()) return status::non_finite_model;
       if (!usable_factor(S_pred)) return status::not_positive_definite;
       const covariance C = gain(S_pred, Pxx_t);
@@ -233,9 +245,10 @@ class backward_step {
       matrix<N, 2 * N, scalar> B;
       B.template leftCols<N>() = C * *sqrt_Q;
       B.template rightCols<N>() = C * next.stored();
-      covariance Ss = triangularize(E, B);
+      covariance Ss = steps.triangularize(E, B);
       if (!(Ss.diagonal().array() > scalar(0)).all()) return status::not_positive_definite;
-      if (const status s = center_update(Ss, state(E.col(0))); s != status::accepted) return s;
+      if (const status s = steps.center_update(Ss, state(E.col(0))); s != status::accepted)
+        return s;
       return finish_square_root(xs, Ss, out);
     } else {
       if (!plausible_covariance(Q)) return status::not_positive_definite;
@@ -249,32 +262,6 @@ class backward_step {
       return finish_conventional(
           xs, filtered.stored() + C * (next.stored() - P_pred) * C.transpose(), out);
     }
-  }
-
-  /// The lower factor T with T Tᵀ = Σ_{non-centre i} Wcᵢ Dᵢ Dᵢᵀ + B Bᵀ (sr_ukf only).
-  template <int Points, int Extra>
-  covariance triangularize(const matrix<N, Points, scalar>& D,
-                           const matrix<N, Extra, scalar>& B) const {
-    constexpr int offset = smoother_weights<Filter>::offset;
-    matrix<Points - offset + Extra, N, scalar> pre;
-    for (int i = offset; i < Points; ++i)
-      pre.row(i - offset) = sigma_.sqrt_Wc[i] * D.col(i).transpose();
-    pre.template bottomRows<Extra>() = B.transpose();
-    return lower_triangularize(pre);
-  }
-
-  /// T ← factor of T Tᵀ + Wc₀ d₀ d₀ᵀ for the centre point (sr_ukf only; nothing without one).
-  status center_update(covariance& T, const state& d0) const {
-    using weights = smoother_weights<Filter>;
-    if constexpr (weights::offset == 1) {
-      const scalar Wc0 = sigma_.w.Wc[0];
-      if (!cholesky_update(T, d0, Wc0))
-        return Wc0 < scalar(0) ? status::downdate_failed : status::non_finite_model;
-    } else {
-      (void)T;
-      (void)d0;
-    }
-    return status::accepted;
   }
 
   const process& model_;

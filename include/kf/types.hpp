@@ -31,6 +31,9 @@ struct transition {
 struct no_input {};
 
 namespace detail {
+/// The place of a member that a configuration does not have (with [[no_unique_address]]).
+struct absent {};
+
 template <class T>
 struct is_fixed_vector : std::false_type {};
 template <class Scalar, int N, int Options, int MaxRows, int MaxCols>

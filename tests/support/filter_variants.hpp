@@ -16,22 +16,22 @@ namespace kf::testing {
 struct ekf_variant {
   template <class Process>
   using filter = kf::ekf<Process>;
-  static constexpr bool square_root = false;
+  static constexpr bool square_root = kf::filter_traits<filter<linear_process<1>>>::square_root;
 };
 struct ukf_variant {
   template <class Process>
   using filter = kf::ukf<Process>;
-  static constexpr bool square_root = false;
+  static constexpr bool square_root = kf::filter_traits<filter<linear_process<1>>>::square_root;
 };
 struct sr_ekf_variant {
   template <class Process>
   using filter = kf::sr_ekf<Process>;
-  static constexpr bool square_root = true;
+  static constexpr bool square_root = kf::filter_traits<filter<linear_process<1>>>::square_root;
 };
 struct sr_ukf_variant {
   template <class Process>
   using filter = kf::sr_ukf<Process>;
-  static constexpr bool square_root = true;
+  static constexpr bool square_root = kf::filter_traits<filter<linear_process<1>>>::square_root;
 };
 
 // Tolerances, with their reasons.

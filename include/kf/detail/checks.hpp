@@ -14,8 +14,8 @@ namespace kf::detail {
 
 /// Every entry of a matrix finite, as one vectorised sum: x·0 is 0 for a finite x and NaN for
 /// ±inf or NaN, so the sum of x·0 is 0 exactly when every x is finite. Eigen's allFinite()
-/// compares x − x with itself coefficient by coefficient and, at 13×13, cost a quarter of an EKF
-/// predict (three matrices per step).
+/// compares x − x with itself coefficient by coefficient, which does not vectorise; the
+/// checks/finite_* benchmarks of benchmarks/linear_bench.cpp compare the two (docs/benchmarks.md).
 template <class Derived>
 bool finite(const Eigen::MatrixBase<Derived>& A) {
   using scalar = typename Derived::Scalar;
@@ -76,7 +76,8 @@ bool plausible_covariance(const Eigen::MatrixBase<Derived>& A) {
 /// either diagonally dominant (Aⱼⱼ ≥ Σᵢ≠ⱼ |Aᵢⱼ| in every column: PSD by Gershgorin's theorem, an
 /// O(N²) test without square roots that settles a diagonal or nearly diagonal Q) or factored by a
 /// Cholesky whose pivots are nowhere clearly negative (psd_cholesky). It runs in every predict of
-/// the covariance forms: the Cholesky alone was 14 % of the hydrofoil EKF's predict.
+/// the covariance forms, so the cheap test comes first (the checks/is_psd_* benchmarks of
+/// benchmarks/linear_bench.cpp measure both; docs/benchmarks.md).
 template <class Scalar, int N>
 bool is_psd(const matrix<N, N, Scalar>& A) {
   if (!finite(A) || !plausible_covariance(A)) return false;

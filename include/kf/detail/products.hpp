@@ -4,10 +4,10 @@
 // general GEMM kernel, whose packing and edge handling cost more than the arithmetic at this size,
 // and its coefficient-wise "lazy" product does not vectorise when the row count is not a multiple
 // of the SIMD width. Padding the rows to that width with zeros and taking the lazy product makes
-// every column one or two full vector operations: on the 13-state hydrofoil, F P Fᵀ is 2.6× faster
-// with AVX-512 and 1.7× with SSE2 than Eigen's own (benchmarks/products_bench.cpp decides these
-// thresholds; docs/benchmarks.md has the figures). The results are the same sums in a different
-// order: equal to Eigen's to rounding.
+// every column one or two full vector operations. The thresholds below come from the sandwich/*
+// benchmarks of benchmarks/linear_bench.cpp (Eigen's product against this one, N = 2 … 30), whose
+// figures are in docs/benchmarks.md. The results are the same sums in a different order: equal to
+// Eigen's to rounding.
 #pragma once
 
 #include <Eigen/Core>

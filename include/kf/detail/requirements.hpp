@@ -8,6 +8,7 @@
 #include <type_traits>
 
 #include "kf/concepts.hpp"
+#include "kf/sigma_points.hpp"
 
 namespace kf::detail {
 
@@ -94,6 +95,62 @@ constexpr bool check_measurement_model() {
     static_assert(!declares_any_H<Measurement> || has_observation_jacobian<Measurement>,
                   "kf: the measurement model's `H` must return a kf::matrix<M, N> (M the "
                   "measurement's size, N the state's) with the state's scalar");
+  }
+  return true;
+}
+
+/// What a filter needs of its process model beyond check_process_model: F, analytic or by
+/// automatic differentiation, for kf::ekf and kf::sr_ekf (Scheme void); a scheme for this N for
+/// kf::ukf and kf::sr_ukf. The messages name the filter and its counterpart.
+template <class Process, class Scheme, bool SquareRoot>
+constexpr bool check_filter_process() {
+  if constexpr (std::is_void_v<Scheme>) {
+    constexpr bool ok = !process_model<Process> || linearizable_process_model<Process>;
+    if constexpr (!SquareRoot) {
+      static_assert(
+          ok,
+          "kf::ekf: needs the Jacobian `kf::matrix<N, N> F(const state& x, double dt) "
+          "const` (or `F(x, u, dt)` with an input), or a template `f` for automatic "
+          "differentiation (`template <class T> kf::vector<N, T> f(const kf::vector<N, T>& "
+          "x, double dt) const`); kf::ukf needs neither, and kf::with_numeric_jacobians<Model> "
+          "adds F by central differences");
+    } else {
+      static_assert(
+          ok,
+          "kf::sr_ekf: needs the Jacobian `kf::matrix<N, N> F(const state& x, double dt) "
+          "const` (or `F(x, u, dt)` with an input), or a template `f` for automatic "
+          "differentiation (`template <class T> kf::vector<N, T> f(const kf::vector<N, T>& "
+          "x, double dt) const`); kf::sr_ukf needs neither, and "
+          "kf::with_numeric_jacobians<Model> adds F by central differences");
+    }
+  } else {
+    static_assert(sigma_point_scheme_for<Scheme, dim<safe_state<Process>>>,
+                  "kf::ukf, kf::sr_ukf: the second template argument must be a sigma-point scheme "
+                  "(kf::merwe_scaled, kf::julier or kf::spherical_cubature, or a struct with "
+                  "`template <int N> static constexpr int count`, `void validate(int) const` and "
+                  "`template <int N, class Scalar> kf::sigma_weights<N, count<N>, Scalar> "
+                  "weights() const`)");
+  }
+  return true;
+}
+
+/// What kf::ekf and kf::sr_ekf need of a measurement model beyond check_measurement_model: H,
+/// analytic or by automatic differentiation.
+template <class Measurement, bool SquareRoot>
+constexpr bool check_linearizable_measurement() {
+  constexpr bool ok = linearizable_measurement_model<Measurement>;
+  if constexpr (!SquareRoot) {
+    static_assert(ok,
+                  "kf::ekf::update: the measurement model needs the Jacobian `kf::matrix<M, N> "
+                  "H(const state& x) const`, or a template `h` for automatic differentiation "
+                  "(`template <class T> kf::vector<M, T> h(const kf::vector<N, T>& x) const`); "
+                  "kf::ukf needs neither, and kf::with_numeric_jacobians<Model> adds H");
+  } else {
+    static_assert(ok,
+                  "kf::sr_ekf::update: the measurement model needs the Jacobian `kf::matrix<M, N> "
+                  "H(const state& x) const`, or a template `h` for automatic differentiation "
+                  "(`template <class T> kf::vector<M, T> h(const kf::vector<N, T>& x) const`); "
+                  "kf::sr_ukf needs neither, and kf::with_numeric_jacobians<Model> adds H");
   }
   return true;
 }

@@ -1,0 +1,300 @@
+// SPDX-License-Identifier: MIT
+// The shell every kf filter shares: construction and its checks, both predict overloads, the
+// opening and closing of every update, reset, and the accessors. A filter (ekf.hpp, ukf.hpp,
+// sr_ekf.hpp, sr_ukf.hpp) derives from it (CRTP) and supplies only its mathematics, so that a
+// rule about bad input, about what a rejected step may touch, or about which status an event gets,
+// is written once and holds for all four by construction (docs/robustness.md).
+//
+// The protocol. The shell validates what it is given, evaluates the models (f, F, Q and h, H for
+// the linearising filters; f and h at the sigma points for the unscented ones, whose scheme and
+// weights it keeps), checks that they returned finite values, and asks the filter for a candidate:
+//   predict: `status time_update(evaluated, x, C) const` writes the propagated mean and
+//            covariance from f, F and Q at x (kf::transition) or the sigma points' images;
+//   update:  `status correct(model, observed, ẑ, R, √R, result, dx, C) const` computes the
+//            innovation statistics and the correction (it calls passes_gate() when the NIS is
+//            known).
+// C is the covariance in the filter's storage form (P, or its factor S). Nothing is written
+// before commit(), which checks the candidate and replaces x and C together, so every refused
+// step leaves the filter bitwise as it was.
+#pragma once
+
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <type_traits>
+#include <utility>
+
+#include "kf/concepts.hpp"
+#include "kf/detail/checks.hpp"
+#include "kf/detail/innovation.hpp"
+#include "kf/detail/model_access.hpp"
+#include "kf/detail/requirements.hpp"
+#include "kf/detail/square_root.hpp"
+#include "kf/detail/unscented_transform.hpp"
+#include "kf/options.hpp"
+#include "kf/result.hpp"
+
+namespace kf::detail {
+
+/// h(x) and H of a linearising filter are usable: every entry finite.
+template <class Measurement>
+bool finite(const linearized_observation<Measurement>& o) {
+  return finite(o.zhat) && finite(o.H);
+}
+
+/// The traits every filter declares through this base: the storage says whether it is a
+/// square-root filter.
+template <class Process, class Scheme, covariance_storage Storage>
+struct traits_of {
+  using process_type = Process;
+  using scheme_type = Scheme;
+  static constexpr covariance_storage storage = Storage;
+  static constexpr bool square_root = Storage == covariance_storage::factor;
+};
+
+/// f(x), F and Q of a linearising filter's step are usable: every entry finite.
+template <int N, class Scalar>
+bool finite(const transition<N, Scalar>& t) {
+  return finite(t.x) && finite(t.F) && finite(t.Q);
+}
+
+template <class Derived>
+class filter_shell {
+ public:
+  using traits = filter_traits<Derived>;
+  using process_type = typename traits::process_type;
+  using state = safe_state<process_type>;
+  using scalar = scalar_of<state>;
+  using input = input_of<process_type>;
+  static constexpr int N = dim<state>;
+  using covariance = matrix<N, N, scalar>;
+  static constexpr bool square_root = traits::square_root;
+  static constexpr bool keeps_factor = traits::storage == covariance_storage::covariance_and_factor;
+  static constexpr bool unscented = !std::is_void_v<typename traits::scheme_type>;
+
+ private:
+  static_assert(check_process_model<process_type>());
+  using scheme_or_void = typename traits::scheme_type;
+  static_assert(check_filter_process<process_type, scheme_or_void, square_root>());
+  using transform = std::conditional_t<unscented, unscented_transform<process_type, scheme_or_void>, absent>;
+
+ public:
+  /// Propagates over dt for a model without input.
+  predict_result predict(scalar dt) requires(!declares_input<process_type>) {
+    return propagate(no_input{}, dt);
+  }
+
+  /// Propagates over dt with input u, for a model that declares `using input = ...`.
+  predict_result predict(const input& u, scalar dt) requires declares_input<process_type> {
+    return propagate(u, dt);
+  }
+
+  /// Fuses measurement z of the measurement model. On any status but `accepted`, x() and P()
+  /// (sqrt_P() for a square-root filter) are bitwise unchanged.
+  template <class Measurement>
+  update_result<dim<safe_measurement<Measurement>>, scalar> update(
+      const Measurement& model, const safe_measurement<Measurement>& z) {
+    static_assert(check_measurement_model<Measurement, state>());
+    constexpr int M = dim<safe_measurement<Measurement>>;
+    update_result<M, scalar> result;
+    if (!finite(z)) {
+      result.status = status::non_finite_input;
+      return result;
+    }
+    const auto observed = observe(model);
+    const matrix<M, M, scalar> R = model.R(x_);
+    if (!finite(observed) || !finite(R)) {
+      result.status = status::non_finite_model;
+      return result;
+    }
+    const auto sqrt_R = cholesky_factor(R);
+    if (!sqrt_R) {
+      result.status = status::not_positive_definite;
+      return result;
+    }
+    const vector<M, scalar> zhat = predicted_measurement(model, observed);
+    result.innovation = residual(model, z, zhat);
+    if (!finite(result.innovation)) {  // z ⊖ ẑ overflowed
+      result.status = status::non_finite_input;
+      return result;
+    }
+    state dx;
+    covariance C;
+    result.status = self().correct(model, observed, zhat, R, *sqrt_R, result, dx, C);
+    if (result.status == status::accepted) result.status = commit(boxplus(model_, x_, dx), C);
+    return result;
+  }
+
+  /// Replaces x and P (factored here for the filters that keep a factor): a re-initialisation,
+  /// or a covariance policy's correction (kf::guarded_filter). Returns non_finite_input if x is
+  /// not finite and not_positive_definite if P is not symmetric positive definite; the filter is
+  /// then unchanged.
+  status reset(const state& x, const covariance& P) {
+    if (!finite(x)) return status::non_finite_input;
+    return adopt(x, P);
+  }
+
+  /// Replaces x and the factor S (P = S Sᵀ), as a covariance policy does (kf::guarded_filter):
+  /// S must be lower-triangular with a positive diagonal and S Sᵀ representable. Returns
+  /// non_finite_input, non_finite_model or not_positive_definite otherwise, and the filter is
+  /// then unchanged.
+  status reset_sqrt(const state& x, const covariance& S) requires square_root {
+    if (!finite(x)) return status::non_finite_input;
+    if (!S.isLowerTriangular(scalar(0))) return status::not_positive_definite;
+    if (const status s = factor_status(S, status::not_positive_definite); s != status::accepted)
+      return s;
+    x_ = x;
+    stored_ = S;
+    return status::accepted;
+  }
+
+  const state& x() const { return x_; }
+
+  /// P; for a square-root filter S Sᵀ, formed on request (the filter works on S only, and keeping
+  /// a copy of P in step would cost an N³ product per step that nobody may read).
+  decltype(auto) P() const { return covariance_from<square_root>(stored_); }
+
+  /// The lower-triangular factor S with P = S Sᵀ and a positive diagonal.
+  const covariance& sqrt_P() const requires square_root { return stored_; }
+
+  const process_type& model() const { return model_; }
+  process_type& model() { return model_; }
+  const filter_options& options() const { return options_; }
+
+  /// The sigma-point scheme (unscented filters).
+  const auto& scheme() const requires unscented { return ut_.scheme(); }
+  /// The scheme's weights for this N (unscented filters; computed once, at construction).
+  const auto& weights() const requires unscented { return ut_.weights(); }
+
+ protected:
+  /// Starts from x0 and P0. Throws std::invalid_argument, naming the filter, if an option is out
+  /// of range, x0 is not finite or P0 is not symmetric positive definite.
+  filter_shell(process_type model, const state& x0, const covariance& P0,
+               const filter_options& options) requires(!unscented)
+      : filter_shell(std::move(model), x0, P0, options, absent{}) {}
+
+  /// The same with the unscented filters' scheme (validated here too, by computing its weights).
+  template <class Scheme>
+  filter_shell(process_type model, const state& x0, const covariance& P0,
+               const filter_options& options, const Scheme& scheme)
+      : model_(std::move(model)),
+        options_(validated(options, traits::name)),
+        gate_(options_.gate_probability),
+        ut_(scheme) {
+    if (!finite(x0)) throw std::invalid_argument(std::string(traits::name) + ": x0 is not finite");
+    if (adopt(x0, P0) != status::accepted)
+      throw std::invalid_argument(std::string(traits::name) +
+                                  ": P0 is not symmetric positive definite");
+  }
+
+  /// The lower Cholesky factor of P: L (kf::ukf) or S (the square-root filters).
+  const covariance& factor() const requires(square_root || keeps_factor) {
+    if constexpr (square_root) {
+      return stored_;
+    } else {
+      return L_;
+    }
+  }
+
+  /// True when the NIS in `result` passes the gate; otherwise sets status::gated.
+  template <int M>
+  bool passes_gate(update_result<M, scalar>& result) const {
+    if (gate_.passes(static_cast<double>(result.nis), M)) return true;
+    result.status = status::gated;
+    return false;
+  }
+
+  process_type model_;
+  filter_options options_;
+  nis_gate gate_;
+  [[no_unique_address]] transform ut_;  ///< the scheme and its weights (unscented filters)
+  state x_;
+
+ private:
+  const Derived& self() const { return static_cast<const Derived&>(*this); }
+
+  /// h and H at x (linearising filters), or χ and h(χ) at the sigma points of (x, P).
+  template <class Measurement>
+  auto observe(const Measurement& model) const {
+    if constexpr (unscented) {
+      return ut_.observe(model_, model, x_, factor());
+    } else {
+      static_assert(check_linearizable_measurement<Measurement, square_root>());
+      return linearize_h(model, x_);
+    }
+  }
+
+  /// ẑ: h(x), or the weighted mean of the sigma points' images.
+  template <class Measurement, class Observed>
+  auto predicted_measurement(const Measurement& model, const Observed& observed) const {
+    if constexpr (unscented) {
+      return ut_.mean_measurement(model, observed.Z);
+    } else {
+      return observed.zhat;
+    }
+  }
+
+  /// f, F and Q at x (linearising filters), or f at the sigma points of (x, P) and Q.
+  auto evaluate_process(const input& u, scalar dt) const {
+    if constexpr (unscented) {
+      return ut_.propagate(model_, x_, factor(), u, dt);
+    } else {
+      return linearize_step(model_, x_, u, dt);
+    }
+  }
+
+  predict_result propagate(const input& u, scalar dt) {
+    if (!valid_dt(dt) || !all_finite(u)) return {status::non_finite_input};
+    const auto evaluated = evaluate_process(u, dt);
+    if (!finite(evaluated)) return {status::non_finite_model};
+    state x;
+    covariance C;
+    const status s = self().time_update(evaluated, x, C);
+    if (s != status::accepted) return {s};
+    return {commit(x, C)};
+  }
+
+  /// Takes (x, P) after the caller checked x: P must be symmetric positive definite (factored).
+  status adopt(const state& x, const covariance& P) {
+    const auto L = cholesky_factor(P);
+    if (!L) return status::not_positive_definite;
+    x_ = x;
+    if constexpr (square_root) {
+      stored_ = *L;
+    } else {
+      stored_ = P;
+      if constexpr (keeps_factor) L_ = *L;
+    }
+    return status::accepted;
+  }
+
+  /// Replaces x and the covariance by a step's candidate, or returns why it may not:
+  /// non_finite_model for a non-finite x or a covariance that is not representable,
+  /// not_positive_definite for one that is not positive definite. The covariance form checks
+  /// P's diagonal, or factors P where the filter keeps the factor; the square-root form checks
+  /// S's pivots and that S Sᵀ is representable (factor_status).
+  status commit(const state& x, const covariance& C) {
+    if (!finite(x)) return status::non_finite_model;
+    if constexpr (square_root) {
+      if (const status s = factor_status(C, status::not_positive_definite); s != status::accepted)
+        return s;
+    } else {
+      if (!finite(C)) return status::non_finite_model;
+      if constexpr (keeps_factor) {
+        const auto L = cholesky_factor(C);
+        if (!L) return status::not_positive_definite;
+        L_ = *L;
+      } else if (!(C.diagonal().array() > scalar(0)).all()) {
+        return status::not_positive_definite;
+      }
+    }
+    x_ = x;
+    stored_ = C;
+    return status::accepted;
+  }
+
+  covariance stored_;  ///< P, or S with P = S Sᵀ for the square-root form
+  [[no_unique_address]] std::conditional_t<keeps_factor, covariance, absent> L_{};
+};
+
+}  // namespace kf::detail
