@@ -10,9 +10,13 @@
 #include <utility>
 
 #include "kf/concepts.hpp"
+#include "kf/detail/checks.hpp"
 #include "kf/detail/cholesky_update.hpp"
 #include "kf/detail/filter_shell.hpp"
+#include "kf/detail/innovation.hpp"
+#include "kf/detail/products.hpp"
 #include "kf/detail/sigma_square_root.hpp"
+#include "kf/detail/square_root.hpp"
 #include "kf/sigma_points.hpp"
 
 namespace kf {

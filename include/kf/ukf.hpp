@@ -9,7 +9,9 @@
 #include <utility>
 
 #include "kf/concepts.hpp"
+#include "kf/detail/checks.hpp"
 #include "kf/detail/filter_shell.hpp"
+#include "kf/detail/innovation.hpp"
 #include "kf/detail/products.hpp"
 #include "kf/sigma_points.hpp"
 

@@ -76,7 +76,8 @@ class filter_shell {
   static_assert(check_process_model<process_type>());
   using scheme_or_void = typename traits::scheme_type;
   static_assert(check_filter_process<process_type, scheme_or_void, square_root>());
-  using transform = std::conditional_t<unscented, unscented_transform<process_type, scheme_or_void>, absent>;
+  using transform =
+      std::conditional_t<unscented, unscented_transform<process_type, scheme_or_void>, absent>;
 
  public:
   /// Propagates over dt for a model without input.

@@ -7,6 +7,7 @@
 #include "kf/concepts.hpp"
 #include "kf/detail/checks.hpp"
 #include "kf/detail/model_access.hpp"
+#include "kf/detail/requirements.hpp"
 #include "kf/sigma_points.hpp"
 
 namespace kf::detail {
