@@ -367,6 +367,22 @@ def render(results, doc, images):
         w(f"| {n} | " + " | ".join(cells) + " |")
     w("")
 
+    # --- the checks of every step
+    w("The checks every step runs (`include/kf/detail/checks.hpp`), on a 13 × 13 matrix: kf's")
+    w("finiteness test (one vectorised sum of x·0) against Eigen's `allFinite()`, and the process-")
+    w("noise test `is_psd` on a diagonal Q (settled by its Gershgorin test) and on a dense one (its")
+    w("Cholesky decides), against the rounding-tolerant Cholesky alone:")
+    w("")
+    w("| check | " + " | ".join(VARIANTS) + " |")
+    w("|---|" + "---:|" * len(VARIANTS))
+    for name, key in (("`finite` (kf)", "checks/finite_kf/13"),
+                      ("`allFinite()` (Eigen)", "checks/finite_eigen_allFinite/13"),
+                      ("`is_psd`, diagonal Q", "checks/is_psd_gershgorin_diagonal_Q/13"),
+                      ("`is_psd`, dense Q", "checks/is_psd_cholesky_dense_Q/13"),
+                      ("`psd_cholesky` alone", "checks/psd_cholesky_alone/13")):
+        w(f"| {name} | " + " | ".join(fmt_time(cpu(m, v, key)) for v in VARIANTS) + " |")
+    w("")
+
     # --- scenario
     w("## The whole FAST scenario and the Monte Carlo")
     w("")

@@ -123,9 +123,16 @@ constexpr bool check_filter_process() {
           "x, double dt) const`); kf::sr_ukf needs neither, and "
           "kf::with_numeric_jacobians<Model> adds F by central differences");
     }
+  } else if constexpr (!SquareRoot) {
+    static_assert(sigma_point_scheme_for<Scheme, dim<safe_state<Process>>>,
+                  "kf::ukf: the second template argument must be a sigma-point scheme "
+                  "(kf::merwe_scaled, kf::julier or kf::spherical_cubature, or a struct with "
+                  "`template <int N> static constexpr int count`, `void validate(int) const` and "
+                  "`template <int N, class Scalar> kf::sigma_weights<N, count<N>, Scalar> "
+                  "weights() const`)");
   } else {
     static_assert(sigma_point_scheme_for<Scheme, dim<safe_state<Process>>>,
-                  "kf::ukf, kf::sr_ukf: the second template argument must be a sigma-point scheme "
+                  "kf::sr_ukf: the second template argument must be a sigma-point scheme "
                   "(kf::merwe_scaled, kf::julier or kf::spherical_cubature, or a struct with "
                   "`template <int N> static constexpr int count`, `void validate(int) const` and "
                   "`template <int N, class Scalar> kf::sigma_weights<N, count<N>, Scalar> "
