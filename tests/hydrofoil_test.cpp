@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // Tests of the hydrofoil AHRS/INS (examples/hydrofoil) against its specification
-// (shared/spec/hydrofoil-ahrs.md): the convention checks of A§1, the error model against finite
+// (docs/spec/hydrofoil-ahrs.md): the convention checks of A§1, the error model against finite
 // differences and against the nonlinear algorithm in a turn, the filter's accuracy and
 // consistency on the FAST scenario, the reproducibility of the seeded simulation, and the same
 // system as one total-state kf model (kf_model.hpp) run by kf's four filters.

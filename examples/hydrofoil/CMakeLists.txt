@@ -1,4 +1,4 @@
-# The hydrofoil AHRS/INS aided by GNSS (spec: shared/spec/hydrofoil-ahrs.md): header-only model,
+# The hydrofoil AHRS/INS aided by GNSS (spec: docs/spec/hydrofoil-ahrs.md): header-only model,
 # included as "hydrofoil/<header>.hpp".
 add_library(kf_hydrofoil INTERFACE)
 target_include_directories(kf_hydrofoil INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/..)

@@ -284,7 +284,7 @@ inline std::optional<invocation> parse_command_line(int argc, const char* const*
                                                     std::ostream& out) {
   CLI::App cli{
       "kf-hydrofoil: the 13-state AHRS/INS of a hydrofoil aided by GNSS (spec "
-      "shared/spec/hydrofoil-ahrs.md), run by the article's filter or kf's EKF, UKF, SR-EKF, "
+      "docs/spec/hydrofoil-ahrs.md), run by the article's filter or kf's EKF, UKF, SR-EKF, "
       "SR-UKF; writes summary.json, 1 Hz CSV time series and sweep.json into --out. "
       "With --shard i/n it runs one slice of the runs and writes shard.json; "
       "'kf-hydrofoil merge' combines the shards.",

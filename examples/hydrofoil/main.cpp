@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// kf-hydrofoil: runs the hydrofoil AHRS/INS of spec shared/spec/hydrofoil-ahrs.md with the
+// kf-hydrofoil: runs the hydrofoil AHRS/INS of spec docs/spec/hydrofoil-ahrs.md with the
 // article's filter or kf's four, as one run, a Monte Carlo over seeds or the constant-speed sweep,
 // and writes summary.json (Part C), 1 Hz CSV time series and sweep.json into --out; with
 // --shard i/n one slice of the runs into shard.json, which `kf-hydrofoil merge` combines.
