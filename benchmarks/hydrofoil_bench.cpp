@@ -22,9 +22,9 @@
 #include <cstdlib>
 #include <vector>
 
-#include "hydrofoil/kf_measurements.hpp"
-#include "hydrofoil/kf_model.hpp"
-#include "hydrofoil/simulation.hpp"
+#include "hydrofoil/kf_model/ins_model.hpp"
+#include "hydrofoil/kf_model/measurements.hpp"
+#include "hydrofoil/runs/run.hpp"
 #include "kf/ekf.hpp"
 #include "kf/sr_ekf.hpp"
 #include "kf/sr_ukf.hpp"

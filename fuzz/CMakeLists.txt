@@ -7,8 +7,8 @@ set(kf_fuzz_flags -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
 add_executable(filters_fuzz filters_fuzz.cpp)
 target_link_libraries(filters_fuzz PRIVATE kf::kf kf_warnings)
 
-# The app's option parser is header-only (examples/hydrofoil/app_options.hpp, included as
-# "hydrofoil/app_options.hpp"); only CLI11 is needed besides kf.
+# The app's option parser is header-only (examples/hydrofoil/app/command_line.hpp, included as
+# "hydrofoil/app/command_line.hpp"); only CLI11 is needed besides kf.
 find_package(CLI11 CONFIG REQUIRED)
 add_executable(options_fuzz options_fuzz.cpp)
 target_include_directories(options_fuzz PRIVATE ${PROJECT_SOURCE_DIR}/examples)

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
-// libFuzzer target: kf-hydrofoil's command line (examples/hydrofoil/app_options.hpp). The bytes are
-// split on NUL into up to 20 arguments after the program name and handed to parse_command_line,
-// the function main calls first; nothing is run and nothing is written. The contract checked:
+// libFuzzer target: kf-hydrofoil's command line (examples/hydrofoil/app/command_line.hpp). The
+// bytes are split on NUL into up to 20 arguments after the program name and handed to
+// parse_command_line, the function main calls first; nothing is run and nothing is written. The
+// contract checked:
 //
 // - parse_command_line returns (an invocation, or nothing after printing the help) or throws
 //   hydrofoil::app::usage_error with a message (main exits 2 on it); any other exception, a crash,
@@ -26,7 +27,7 @@
 #include <variant>
 #include <vector>
 
-#include "hydrofoil/app_options.hpp"
+#include "hydrofoil/app/command_line.hpp"
 
 namespace {
 

@@ -3,7 +3,7 @@
 // (docs/spec/hydrofoil-ahrs.md): the convention checks of A§1, the error model against finite
 // differences and against the nonlinear algorithm in a turn, the filter's accuracy and
 // consistency on the FAST scenario, the reproducibility of the seeded simulation, and the same
-// system as one total-state kf model (kf_model.hpp) run by kf's four filters.
+// system as one total-state kf model (kf_model/ins_model.hpp) run by kf's four filters.
 #include <Eigen/Cholesky>
 #include <Eigen/Geometry>
 #include <Eigen/LU>
@@ -14,20 +14,20 @@
 #include <string>
 #include <vector>
 
-#include "hydrofoil/article_filter.hpp"
-#include "hydrofoil/budget.hpp"
-#include "hydrofoil/constants.hpp"
-#include "hydrofoil/earth.hpp"
-#include "hydrofoil/error_model.hpp"
-#include "hydrofoil/frames.hpp"
-#include "hydrofoil/kf_measurements.hpp"
-#include "hydrofoil/kf_model.hpp"
-#include "hydrofoil/kf_simulation.hpp"
-#include "hydrofoil/nominal.hpp"
-#include "hydrofoil/scenario.hpp"
-#include "hydrofoil/sensors.hpp"
-#include "hydrofoil/simulation.hpp"
-#include "hydrofoil/van_loan.hpp"
+#include "hydrofoil/article/article_filter.hpp"
+#include "hydrofoil/article/error_model.hpp"
+#include "hydrofoil/article/nominal.hpp"
+#include "hydrofoil/article/van_loan.hpp"
+#include "hydrofoil/kf_model/ins_model.hpp"
+#include "hydrofoil/kf_model/measurements.hpp"
+#include "hydrofoil/runs/budget.hpp"
+#include "hydrofoil/runs/kf_run.hpp"
+#include "hydrofoil/runs/run.hpp"
+#include "hydrofoil/sim/scenario.hpp"
+#include "hydrofoil/sim/sensors.hpp"
+#include "hydrofoil/spec/constants.hpp"
+#include "hydrofoil/spec/earth.hpp"
+#include "hydrofoil/spec/frames.hpp"
 #include "kf/autodiff.hpp"
 #include "kf/ekf.hpp"
 #include "kf/random.hpp"
@@ -594,8 +594,9 @@ TEST_CASE("the same seed gives the same run bit for bit, another seed another ru
 }
 
 // ---------------------------------------------------------------------------------------------
-// The same system as one nonlinear model in kf's model form (kf_model.hpp): its f is the nominal
-// algorithm, its AD Jacobian the coupled F, and kf's four filters run it like the article's.
+// The same system as one nonlinear model in kf's model form (kf_model/ins_model.hpp): its f is the
+// nominal algorithm, its AD Jacobian the coupled F, and kf's four filters run it like the
+// article's.
 namespace {
 
 /// The total state of ins_model at a truth sample, with zero offsets and biases.

@@ -1,10 +1,10 @@
 // SPDX-License-Identifier: MIT
-// The soak (docs/soak.md): hours of foil-borne hydrofoil cruise (cruise.hpp's racetrack) at
+// The soak (docs/soak.md): hours of foil-borne hydrofoil cruise (sim/cruise.hpp's racetrack) at
 // 100 Hz, one IMU sample per predict and the 1 Hz GNSS fix, per filter. At every GNSS epoch P must
 // factor by Cholesky, be symmetric to 1e-12 relative, keep every sigma under a physical ceiling
 // and, after the first hour, inside an envelope derived from that hour; the estimate must stay
-// within 10 sigma of the truth. Then the same in float (kf_float.hpp) for kf::ekf, kf::sr_ekf and
-// kf::sr_ukf against the double EKF, recording where and when float breaks down.
+// within 10 sigma of the truth. Then the same in float (kf_model/ins_model_float.hpp) for kf::ekf,
+// kf::sr_ekf and kf::sr_ukf against the double EKF, recording where and when float breaks down.
 //
 // Length: KF_SOAK_HOURS; by default 2 h in optimised builds (the CI soak) and 0.1 h under the
 // sanitizers; scripts/soak runs 24 h. Every case prints its report; with KF_SOAK_REPORT=<dir> it
@@ -30,13 +30,13 @@
 #include <utility>
 #include <vector>
 
-#include "hydrofoil/constants.hpp"
-#include "hydrofoil/cruise.hpp"
-#include "hydrofoil/kf_float.hpp"
-#include "hydrofoil/kf_measurements.hpp"
-#include "hydrofoil/kf_model.hpp"
-#include "hydrofoil/sensor_table.hpp"
-#include "hydrofoil/sensors.hpp"
+#include "hydrofoil/kf_model/ins_model.hpp"
+#include "hydrofoil/kf_model/ins_model_float.hpp"
+#include "hydrofoil/kf_model/measurements.hpp"
+#include "hydrofoil/sim/cruise.hpp"
+#include "hydrofoil/sim/sensors.hpp"
+#include "hydrofoil/spec/constants.hpp"
+#include "hydrofoil/spec/sensor_table.hpp"
 #include "kf/detail/square_root.hpp"
 #include "kf/ekf.hpp"
 #include "kf/sr_ekf.hpp"
@@ -673,8 +673,8 @@ void soak_float(const std::string& id, const std::string& name, const std::strin
   const lane& absolute = lanes[0];
   const lane& local = lanes[1];
   const lane& scaled = lanes[2];
-  // Absolute latitude and longitude in float: the position stops between fixes (kf_float.hpp),
-  // and it is the position that leaves the double filter first.
+  // Absolute latitude and longitude in float: the position stops between fixes
+  // (kf_model/ins_model_float.hpp), and it is the position that leaves the double filter first.
   CHECK(absolute.twin.broke_down());
   const bool position_first =
       absolute.twin.breakdown.find("estimate of phi") != std::string::npos ||

@@ -9,7 +9,7 @@ target_link_libraries(kf_hydrofoil INTERFACE kf::kf)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json 3.10 CONFIG REQUIRED)
 find_package(Threads REQUIRED)
-add_executable(kf-hydrofoil main.cpp)
+add_executable(kf-hydrofoil app/main.cpp)
 target_link_libraries(kf-hydrofoil PRIVATE kf_hydrofoil kf_warnings CLI11::CLI11
                                            nlohmann_json::nlohmann_json Threads::Threads)
 
@@ -20,7 +20,7 @@ if(KF_BUILD_TESTS)
   # GNSS outages and a position jump: the filters coast and recover, the NIS gate rejects the
   # jump, and summary.json counts the updates.
   find_package(Python3 COMPONENTS Interpreter REQUIRED)
-  set(app_test ${CMAKE_CURRENT_SOURCE_DIR}/app_test.py)
+  set(app_test ${CMAKE_CURRENT_SOURCE_DIR}/app/app_test.py)
   add_test(NAME hydrofoil.app_errors COMMAND Python3::Interpreter ${app_test} errors
                                              $<TARGET_FILE:kf-hydrofoil>)
   add_test(NAME hydrofoil.app_end_to_end COMMAND Python3::Interpreter ${app_test} e2e

@@ -7,10 +7,10 @@
 
 #include <cmath>
 
-#include "hydrofoil/constants.hpp"
-#include "hydrofoil/earth.hpp"
-#include "hydrofoil/scenario.hpp"
-#include "hydrofoil/shapes.hpp"
+#include "hydrofoil/sim/scenario.hpp"
+#include "hydrofoil/spec/constants.hpp"
+#include "hydrofoil/spec/earth.hpp"
+#include "hydrofoil/spec/shapes.hpp"
 
 namespace hydrofoil {
 

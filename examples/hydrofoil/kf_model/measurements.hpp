@@ -6,10 +6,10 @@
 
 #include <cmath>
 
-#include "hydrofoil/constants.hpp"
-#include "hydrofoil/kf_model.hpp"
-#include "hydrofoil/sensor_table.hpp"
-#include "hydrofoil/sensors.hpp"
+#include "hydrofoil/kf_model/ins_model.hpp"
+#include "hydrofoil/sim/sensors.hpp"
+#include "hydrofoil/spec/constants.hpp"
+#include "hydrofoil/spec/sensor_table.hpp"
 #include "kf/types.hpp"
 
 namespace hydrofoil {

@@ -6,8 +6,8 @@
 
 #include <cmath>
 
-#include "hydrofoil/constants.hpp"
-#include "hydrofoil/frames.hpp"
+#include "hydrofoil/spec/constants.hpp"
+#include "hydrofoil/spec/frames.hpp"
 
 namespace hydrofoil {
 

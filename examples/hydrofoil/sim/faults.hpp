@@ -9,8 +9,8 @@
 #include <optional>
 #include <vector>
 
-#include "hydrofoil/constants.hpp"
-#include "hydrofoil/sensors.hpp"
+#include "hydrofoil/sim/sensors.hpp"
+#include "hydrofoil/spec/constants.hpp"
 
 namespace hydrofoil {
 

@@ -11,12 +11,12 @@
 #include <cstddef>
 #include <utility>
 
-#include "hydrofoil/constants.hpp"
-#include "hydrofoil/error_model.hpp"
-#include "hydrofoil/frames.hpp"
-#include "hydrofoil/nominal.hpp"
-#include "hydrofoil/sensor_table.hpp"
-#include "hydrofoil/sensors.hpp"
+#include "hydrofoil/article/error_model.hpp"
+#include "hydrofoil/article/nominal.hpp"
+#include "hydrofoil/sim/sensors.hpp"
+#include "hydrofoil/spec/constants.hpp"
+#include "hydrofoil/spec/frames.hpp"
+#include "hydrofoil/spec/sensor_table.hpp"
 #include "kf/dual.hpp"
 #include "kf/types.hpp"
 
@@ -58,8 +58,8 @@ kf::matrix<3, 3, T> body_to_geographic(const T& K, const T& psi, const T& theta)
   return body_to_geographic(trig_of(K), trig_of(psi), trig_of(theta));
 }
 
-/// eq. (5), a^k = (a_N, a_h, a_E), over any scalar (earth.hpp's a_k for doubles), from the sine
-/// and cosine of the latitude phi.
+/// eq. (5), a^k = (a_N, a_h, a_E), over any scalar (spec/earth.hpp's a_k for doubles), from the
+/// sine and cosine of the latitude phi.
 template <class T>
 kf::vector<3, T> harmful_acceleration(const kf::vector<3, T>& v, const trig<T>& phi) {
   const T pd = v[0] / R_earth;                                 // phi'
@@ -391,7 +391,7 @@ struct ins_model_analytic : ins_model {
     const trig<double>& tphi = s.phi;
     const double psi_ = x[psi];
 
-    // The body → geographic matrix and its derivatives applied to W (frames.hpp's B, D, E):
+    // The body → geographic matrix and its derivatives applied to W (spec/frames.hpp's B, D, E):
     // C W = C_K C_psi C_theta W, B W = C_K' (C_psi C_theta W), D W = C_K C_psi' (C_theta W),
     // E W = C_K C_psi (C_theta' W).
     const mat3 CK{{cK, 0, -sK}, {0, 1, 0}, {sK, 0, cK}};

@@ -14,11 +14,11 @@
 #include <string>
 #include <vector>
 
-#include "hydrofoil/error_model.hpp"
-#include "hydrofoil/scenario.hpp"
-#include "hydrofoil/sensor_table.hpp"
-#include "hydrofoil/simulation.hpp"
-#include "hydrofoil/van_loan.hpp"
+#include "hydrofoil/article/error_model.hpp"
+#include "hydrofoil/article/van_loan.hpp"
+#include "hydrofoil/runs/run.hpp"
+#include "hydrofoil/sim/scenario.hpp"
+#include "hydrofoil/spec/sensor_table.hpp"
 #include "kf/error_budget.hpp"
 
 namespace hydrofoil {

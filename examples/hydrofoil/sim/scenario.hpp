@@ -6,10 +6,10 @@
 
 #include <cmath>
 
-#include "hydrofoil/constants.hpp"
-#include "hydrofoil/earth.hpp"
-#include "hydrofoil/frames.hpp"
-#include "hydrofoil/shapes.hpp"
+#include "hydrofoil/spec/constants.hpp"
+#include "hydrofoil/spec/earth.hpp"
+#include "hydrofoil/spec/frames.hpp"
+#include "hydrofoil/spec/shapes.hpp"
 
 namespace hydrofoil {
 

@@ -8,9 +8,9 @@
 #include <cmath>
 #include <cstdint>
 
-#include "hydrofoil/constants.hpp"
-#include "hydrofoil/scenario.hpp"
-#include "hydrofoil/sensor_table.hpp"
+#include "hydrofoil/sim/scenario.hpp"
+#include "hydrofoil/spec/constants.hpp"
+#include "hydrofoil/spec/sensor_table.hpp"
 #include "kf/random.hpp"
 
 namespace hydrofoil {

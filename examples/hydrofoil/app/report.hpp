@@ -12,9 +12,9 @@
 #include <string>
 #include <vector>
 
-#include "hydrofoil/app_options.hpp"
-#include "hydrofoil/monte_carlo.hpp"
-#include "hydrofoil/units.hpp"
+#include "hydrofoil/app/command_line.hpp"
+#include "hydrofoil/app/units.hpp"
+#include "hydrofoil/runs/monte_carlo.hpp"
 
 namespace hydrofoil::app {
 

@@ -2,7 +2,7 @@
 // One run of spec Part B end to end with one seed: truth, sensors, nominal algorithm and the
 // article filter; recorded at the 1 Hz epochs after the update (truth, estimate and sigma of trim,
 // height, AoA and every state, bias estimates, P_ii/P_ii(0)), with the tally of the updates
-// (GNSS faults and the NIS gate: faults.hpp). Plain data out, no I/O.
+// (GNSS faults and the NIS gate: sim/faults.hpp). Plain data out, no I/O.
 #pragma once
 
 #include <cmath>
@@ -11,12 +11,12 @@
 #include <optional>
 #include <vector>
 
-#include "hydrofoil/article_filter.hpp"
-#include "hydrofoil/error_model.hpp"
-#include "hydrofoil/faults.hpp"
-#include "hydrofoil/nominal.hpp"
-#include "hydrofoil/scenario.hpp"
-#include "hydrofoil/sensors.hpp"
+#include "hydrofoil/article/article_filter.hpp"
+#include "hydrofoil/article/error_model.hpp"
+#include "hydrofoil/article/nominal.hpp"
+#include "hydrofoil/sim/faults.hpp"
+#include "hydrofoil/sim/scenario.hpp"
+#include "hydrofoil/sim/sensors.hpp"
 
 namespace hydrofoil {
 

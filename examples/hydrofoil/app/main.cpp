@@ -18,14 +18,14 @@
 #include <variant>
 #include <vector>
 
-#include "hydrofoil/app_options.hpp"
-#include "hydrofoil/budget_report.hpp"
-#include "hydrofoil/csv.hpp"
-#include "hydrofoil/monte_carlo.hpp"
-#include "hydrofoil/output_dir.hpp"
-#include "hydrofoil/progress.hpp"
-#include "hydrofoil/report.hpp"
-#include "hydrofoil/shard.hpp"
+#include "hydrofoil/app/budget_report.hpp"
+#include "hydrofoil/app/command_line.hpp"
+#include "hydrofoil/app/csv.hpp"
+#include "hydrofoil/app/output_dir.hpp"
+#include "hydrofoil/app/progress.hpp"
+#include "hydrofoil/app/report.hpp"
+#include "hydrofoil/runs/monte_carlo.hpp"
+#include "hydrofoil/runs/shard.hpp"
 
 namespace {
 

@@ -8,8 +8,8 @@
 #include <cmath>
 #include <string>
 
-#include "hydrofoil/constants.hpp"
-#include "hydrofoil/error_model.hpp"
+#include "hydrofoil/article/error_model.hpp"
+#include "hydrofoil/spec/constants.hpp"
 
 namespace hydrofoil::app {
 

@@ -25,9 +25,9 @@
 #include <variant>
 #include <vector>
 
-#include "hydrofoil/app_options.hpp"
-#include "hydrofoil/monte_carlo.hpp"
-#include "hydrofoil/report.hpp"
+#include "hydrofoil/app/command_line.hpp"
+#include "hydrofoil/app/report.hpp"
+#include "hydrofoil/runs/monte_carlo.hpp"
 #include "kf/version.hpp"
 
 namespace hydrofoil::app {

@@ -12,7 +12,7 @@
 #include <system_error>
 #include <vector>
 
-#include "hydrofoil/app_options.hpp"
+#include "hydrofoil/app/command_line.hpp"
 
 namespace hydrofoil::app {
 

@@ -10,7 +10,8 @@
 //  - absolute (origin 0, scale 1): ins_model's own states. At phi = 60° a float's spacing is
 //    1.2e-7 rad (0.76 m) while one 100 Hz step at 18 m/s moves the latitude by at most 2.8e-8 rad,
 //    so f(x) rounds back to x and the position stops between fixes.
-//  - local (the position relative to the start): on cruise.hpp's racetrack the offsets stay below
+//  - local (the position relative to the start): on sim/cruise.hpp's racetrack the offsets stay
+//  below
 //    3e-3 rad, where a float resolves 2.3e-10 rad (1.5 mm).
 //  - scaled (local, and every state in units of its initial sigma): Q's entries then span 4
 //    decades instead of 10, which a float factorisation of Q keeps (docs/soak.md: kf's PSD square
@@ -19,9 +20,9 @@
 
 #include <cmath>
 
-#include "hydrofoil/kf_measurements.hpp"
-#include "hydrofoil/kf_model.hpp"
-#include "hydrofoil/sensors.hpp"
+#include "hydrofoil/kf_model/ins_model.hpp"
+#include "hydrofoil/kf_model/measurements.hpp"
+#include "hydrofoil/sim/sensors.hpp"
 #include "kf/types.hpp"
 
 namespace hydrofoil {

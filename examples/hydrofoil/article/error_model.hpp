@@ -6,9 +6,9 @@
 
 #include <cmath>
 
-#include "hydrofoil/constants.hpp"
-#include "hydrofoil/frames.hpp"
-#include "hydrofoil/sensor_table.hpp"
+#include "hydrofoil/spec/constants.hpp"
+#include "hydrofoil/spec/frames.hpp"
+#include "hydrofoil/spec/sensor_table.hpp"
 #include "kf/types.hpp"
 
 namespace hydrofoil {

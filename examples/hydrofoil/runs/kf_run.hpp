@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
-// One run of spec Part B with the total-state model of kf_model.hpp run by kf::ekf, kf::ukf,
-// kf::sr_ekf or kf::sr_ukf: the same truth, sensors and records (run_result, epoch) as
-// simulation.hpp's article filter, so that the app treats all five filters alike.
+// One run of spec Part B with the total-state model of kf_model/ins_model.hpp run by kf::ekf,
+// kf::ukf, kf::sr_ekf or kf::sr_ukf: the same truth, sensors and records (run_result, epoch) as
+// run.hpp's article filter, so that the app treats all five filters alike.
 #pragma once
 
 #include <cmath>
@@ -10,12 +10,12 @@
 #include <stdexcept>
 #include <string>
 
-#include "hydrofoil/constants.hpp"
-#include "hydrofoil/error_model.hpp"
-#include "hydrofoil/faults.hpp"
-#include "hydrofoil/kf_measurements.hpp"
-#include "hydrofoil/kf_model.hpp"
-#include "hydrofoil/simulation.hpp"
+#include "hydrofoil/article/error_model.hpp"
+#include "hydrofoil/kf_model/ins_model.hpp"
+#include "hydrofoil/kf_model/measurements.hpp"
+#include "hydrofoil/runs/run.hpp"
+#include "hydrofoil/sim/faults.hpp"
+#include "hydrofoil/spec/constants.hpp"
 #include "kf/autodiff.hpp"
 #include "kf/ekf.hpp"
 #include "kf/options.hpp"

@@ -14,10 +14,10 @@
 #include <stdexcept>
 #include <string>
 
-#include "hydrofoil/error_model.hpp"
-#include "hydrofoil/nominal.hpp"
-#include "hydrofoil/sensors.hpp"
-#include "hydrofoil/van_loan.hpp"
+#include "hydrofoil/article/error_model.hpp"
+#include "hydrofoil/article/nominal.hpp"
+#include "hydrofoil/article/van_loan.hpp"
+#include "hydrofoil/sim/sensors.hpp"
 #include "kf/chi_square.hpp"
 
 namespace hydrofoil {

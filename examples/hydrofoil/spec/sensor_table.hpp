@@ -6,7 +6,7 @@
 
 #include <cmath>
 
-#include "hydrofoil/constants.hpp"
+#include "hydrofoil/spec/constants.hpp"
 
 namespace hydrofoil {
 

@@ -10,9 +10,9 @@
 #include <stdexcept>
 #include <string>
 
-#include "hydrofoil/monte_carlo.hpp"
-#include "hydrofoil/simulation.hpp"
-#include "hydrofoil/units.hpp"
+#include "hydrofoil/app/units.hpp"
+#include "hydrofoil/runs/monte_carlo.hpp"
+#include "hydrofoil/runs/run.hpp"
 
 namespace hydrofoil::app {
 

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// The app's view of the error budget (budget.hpp): budget.json and the table kf-hydrofoil
+// The app's view of the error budget (runs/budget.hpp): budget.json and the table kf-hydrofoil
 // --budget prints.
 #pragma once
 
@@ -8,7 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <vector>
 
-#include "hydrofoil/budget.hpp"
+#include "hydrofoil/runs/budget.hpp"
 
 namespace hydrofoil {
 

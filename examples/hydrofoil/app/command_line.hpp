@@ -22,11 +22,11 @@
 #include <variant>
 #include <vector>
 
-#include "hydrofoil/constants.hpp"
-#include "hydrofoil/error_model.hpp"
-#include "hydrofoil/faults.hpp"
-#include "hydrofoil/scenario.hpp"
-#include "hydrofoil/sensor_table.hpp"
+#include "hydrofoil/article/error_model.hpp"
+#include "hydrofoil/sim/faults.hpp"
+#include "hydrofoil/sim/scenario.hpp"
+#include "hydrofoil/spec/constants.hpp"
+#include "hydrofoil/spec/sensor_table.hpp"
 
 namespace hydrofoil::app {
 
@@ -131,7 +131,7 @@ struct app_options {
   gnss_faults faults;           ///< --gnss-outage, --gnss-jump (in the order given)
   double gate_probability = 0;  ///< --gate: the NIS gate of every update (0: off)
   unsigned threads = 1;
-  bool budget = false;              ///< --budget: also write budget.json (budget.hpp)
+  bool budget = false;              ///< --budget: also write budget.json (runs/budget.hpp)
   std::optional<shard_spec> shard;  ///< only this slice of the runs (--shard i/n)
   std::filesystem::path out = "out";
 };

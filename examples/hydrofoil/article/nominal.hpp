@@ -8,11 +8,11 @@
 #include <algorithm>
 #include <cmath>
 
-#include "hydrofoil/constants.hpp"
-#include "hydrofoil/earth.hpp"
-#include "hydrofoil/error_model.hpp"
-#include "hydrofoil/frames.hpp"
-#include "hydrofoil/sensors.hpp"
+#include "hydrofoil/article/error_model.hpp"
+#include "hydrofoil/sim/sensors.hpp"
+#include "hydrofoil/spec/constants.hpp"
+#include "hydrofoil/spec/earth.hpp"
+#include "hydrofoil/spec/frames.hpp"
 
 namespace hydrofoil {
 

@@ -18,9 +18,9 @@
 #include <thread>
 #include <vector>
 
-#include "hydrofoil/app_options.hpp"
-#include "hydrofoil/kf_simulation.hpp"
-#include "hydrofoil/simulation.hpp"
+#include "hydrofoil/app/command_line.hpp"
+#include "hydrofoil/runs/kf_run.hpp"
+#include "hydrofoil/runs/run.hpp"
 
 namespace hydrofoil::app {
 
