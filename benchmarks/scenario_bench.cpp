@@ -2,7 +2,7 @@
 // The hydrofoil's whole FAST scenario and its Monte Carlo:
 //   scenario/<filter>: 1200 s of FAST at 100 Hz, 120 000 predicts (one IMU sample each) and 1200
 //     GNSS + height updates, on sensor data recorded once (the filter's time only);
-//   monte_carlo/threads:<n>: whole app runs (simulate_kf: truth, sensors and the EKF at the app's
+//   monte_carlo/threads:<n>: whole app runs (run_filter: truth, sensors and the EKF at the app's
 //     10 Hz covariance steps) spread over n threads, in runs per second of wall time; the ratio of
 //     the 2-thread to the 1-thread rate is the Monte Carlo's scaling.
 #include <benchmark/benchmark.h>
@@ -15,8 +15,8 @@
 
 #include "hydrofoil/kf_model/ins_model.hpp"
 #include "hydrofoil/kf_model/measurements.hpp"
-#include "hydrofoil/runs/kf_run.hpp"
 #include "hydrofoil/runs/run.hpp"
+#include "hydrofoil/runs/run_filter.hpp"
 #include "kf/ekf.hpp"
 #include "kf/sr_ekf.hpp"
 #include "kf/sr_ukf.hpp"
@@ -117,7 +117,7 @@ void monte_carlo(benchmark::State& st) {
       for (int r = next++; r < runs; r = next++) {
         hydrofoil::run_options o;
         o.seed = static_cast<std::uint64_t>(r + 1);
-        const hydrofoil::run_result result = hydrofoil::simulate_kf(hydrofoil::filter_kind::ekf, o);
+        const hydrofoil::run_result result = hydrofoil::run_filter(hydrofoil::filter_id::ekf, o);
         final_sigma[static_cast<std::size_t>(r)] = result.epochs.back().trim_sigma;
       }
     };

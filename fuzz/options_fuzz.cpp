@@ -5,7 +5,7 @@
 // contract checked:
 //
 // - parse_command_line returns (an invocation, or nothing after printing the help) or throws
-//   hydrofoil::app::usage_error with a message (main exits 2 on it); any other exception, a crash,
+//   hydrofoil::usage_error with a message (main exits 2 on it); any other exception, a crash,
 //   a leak or undefined behaviour is a finding;
 // - an accepted run is within the documented ranges: at least one filter and none twice, 1 to
 //   100000 runs, 1 to 1024 threads, a finite positive sigma_hm, --F literal with the article
@@ -60,7 +60,7 @@ parse_outcome parse(const std::vector<std::string>& args) {
   std::ostringstream help;
   try {
     r.parsed = hydrofoil::app::parse_command_line(static_cast<int>(args.size()), argv.data(), help);
-  } catch (const hydrofoil::app::usage_error& e) {
+  } catch (const hydrofoil::usage_error& e) {
     require(e.what()[0] != '\0', "a usage_error without a message");
     r.usage_error = true;
   } catch (const std::exception& e) {
@@ -81,8 +81,8 @@ void check_run(const app_options& o) {
   require(o.threads >= 1 && o.threads <= 1024, "--threads out of [1, 1024]");
   require(std::isfinite(o.sigma_hm) && o.sigma_hm > 0, "--sigma-hm not finite and positive");
   if (o.F_variant == hydrofoil::error_model::variant::literal)
-    for (hydrofoil::app::filter_id f : o.filters)
-      require(f == hydrofoil::app::filter_id::article, "--F literal with one of kf's filters");
+    for (hydrofoil::filter_id f : o.filters)
+      require(f == hydrofoil::filter_id::article, "--F literal with one of kf's filters");
   if (o.shard)
     require(o.shard->count >= 1 && o.shard->index >= 0 && o.shard->index < o.shard->count,
             "a shard outside 0 <= i < n");

@@ -20,9 +20,11 @@
 #include "hydrofoil/article/van_loan.hpp"
 #include "hydrofoil/kf_model/ins_model.hpp"
 #include "hydrofoil/kf_model/measurements.hpp"
+#include "hydrofoil/runs/article_run.hpp"
 #include "hydrofoil/runs/budget.hpp"
 #include "hydrofoil/runs/kf_run.hpp"
 #include "hydrofoil/runs/run.hpp"
+#include "hydrofoil/runs/run_filter.hpp"
 #include "hydrofoil/sim/scenario.hpp"
 #include "hydrofoil/sim/sensors.hpp"
 #include "hydrofoil/spec/constants.hpp"
@@ -813,11 +815,11 @@ TEST_CASE("GNSS velocity, position and height in sequence equal the article's 5-
 TEST_CASE("simulate_kf refuses the article filter's own options") {
   run_options o;
   o.F_variant = error_model::variant::literal;
-  CHECK_THROWS_AS(simulate_kf(filter_kind::ekf, o), std::invalid_argument);
+  CHECK_THROWS_AS(run_filter(filter_id::ekf, o), std::invalid_argument);
   o = run_options{};
   o.linearize_on = run_options::linearization::truth;
-  CHECK_THROWS_AS(simulate_kf(filter_kind::ukf, o), std::invalid_argument);
-  CHECK(std::string(to_string(filter_kind::sr_ukf)) == "sr-ukf");
+  CHECK_THROWS_AS(run_filter(filter_id::ukf, o), std::invalid_argument);
+  CHECK(std::string(name(filter_id::sr_ukf)) == "sr-ukf");
 }
 
 TEST_CASE("kf::ekf, ukf, sr_ekf and sr_ukf on ins_model agree with the article's filter on FAST") {
@@ -829,10 +831,10 @@ TEST_CASE("kf::ekf, ukf, sr_ekf and sr_ukf on ins_model agree with the article's
   const std::vector<epoch> article = cruise(fast_coupled());
   run_options o;
   o.t_end = kf_agreement_t_end;
-  for (const filter_kind kind :
-       {filter_kind::ekf, filter_kind::ukf, filter_kind::sr_ekf, filter_kind::sr_ukf}) {
-    const std::vector<epoch> c = cruise(simulate_kf(kind, o));
-    CAPTURE(to_string(kind));
+  for (const filter_id kind :
+       {filter_id::ekf, filter_id::ukf, filter_id::sr_ekf, filter_id::sr_ukf}) {
+    const std::vector<epoch> c = cruise(run_filter(kind, o));
+    CAPTURE(name(kind));
     REQUIRE(c.size() <= article.size());
     REQUIRE(c.size() > 100);
     double worst_trim = 0, worst_aoa = 0, worst_height = 0;

@@ -15,6 +15,7 @@
 #include <iterator>
 #include <optional>
 #include <ostream>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <system_error>
@@ -23,6 +24,10 @@
 #include <vector>
 
 #include "hydrofoil/article/error_model.hpp"
+#include "hydrofoil/runs/campaign.hpp"
+#include "hydrofoil/runs/filter_id.hpp"
+#include "hydrofoil/runs/names.hpp"
+#include "hydrofoil/runs/usage_error.hpp"
 #include "hydrofoil/sim/faults.hpp"
 #include "hydrofoil/sim/scenario.hpp"
 #include "hydrofoil/spec/constants.hpp"
@@ -30,106 +35,15 @@
 
 namespace hydrofoil::app {
 
-/// A bad command line or an unusable output folder: reported on one line, exit code 2.
-struct usage_error : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
-
-/// The filters the app can run: the article's hand-written one and kf's four.
-enum class filter_id { article, ekf, ukf, sr_ekf, sr_ukf };
-
-inline constexpr filter_id all_filters[] = {filter_id::article, filter_id::ekf, filter_id::ukf,
-                                            filter_id::sr_ekf, filter_id::sr_ukf};
-
-/// The name used on the command line, in summary.json and in the CSV file names.
-inline std::string name(filter_id f) {
-  switch (f) {
-    case filter_id::article:
-      return "article";
-    case filter_id::ekf:
-      return "ekf";
-    case filter_id::ukf:
-      return "ukf";
-    case filter_id::sr_ekf:
-      return "sr-ekf";
-    case filter_id::sr_ukf:
-      return "sr-ukf";
-  }
-  return "unknown";
-}
-
-/// The shortest text that reads back as v (0.2, 18, 1.5).
-inline std::string shortest(double v) {
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
-
-/// "fast", "slow" or "const:U" (U in m/s, as given).
-inline std::string name(const scenario& s) {
-  switch (s.kind) {
-    case scenario::variant::fast:
-      return "fast";
-    case scenario::variant::slow:
-      return "slow";
-    case scenario::variant::constant_speed:
-      return "const:" + shortest(s.U);
-  }
-  return "unknown";
-}
-
-inline std::string name(error_model::variant v) {
-  return v == error_model::variant::coupled ? "coupled" : "literal";
-}
-
-inline std::string name(sensor_table::reading r) {
-  return r == sensor_table::reading::A ? "A" : "B";
-}
-
-/// "START:DURATION" of --gnss-outage, in seconds as given.
-inline std::string name(const gnss_outage& o) {
-  return shortest(o.window.start) + ":" + shortest(o.window.duration);
-}
-
-/// "START:DURATION:METERS" of --gnss-jump.
-inline std::string name(const gnss_jump& j) {
-  return shortest(j.window.start) + ":" + shortest(j.window.duration) + ":" + shortest(j.north_m);
-}
-
 /// The largest position jump --gnss-jump accepts, either way [m].
 inline constexpr double max_jump_m = 100000.0;
-
-/// The speeds of the constant-speed sweep (spec B§3), m/s.
-inline constexpr double sweep_speeds[] = {0.2, 0.5, 1, 1.5, 2, 3, 5, 7, 10, 14, 18};
 
 /// Highest constant speed accepted by --scenario const:U (the FAST cruise is 18 m/s).
 inline constexpr double max_constant_speed = 30.0;
 
-/// One slice of a campaign split over machines: job j of the Monte Carlo (jobs numbered case by
-/// case, run by run) belongs to shard j mod count. 0 <= index < count.
-struct shard_spec {
-  int index = 0;
-  int count = 1;
-};
-
-/// "i/n" as given on the command line.
-inline std::string name(const shard_spec& s) {
-  return std::to_string(s.index) + "/" + std::to_string(s.count);
-}
-
-/// Everything the command line decides.
-struct app_options {
-  scenario trajectory = scenario::fast();
-  std::vector<filter_id> filters{filter_id::article};
-  bool speed_log = false;
-  int runs = 1;
-  std::uint64_t seed = 1;
-  bool sweep = false;
-  error_model::variant F_variant = error_model::variant::coupled;
-  double sigma_hm = 0.2;
-  sensor_table::reading reading = sensor_table::reading::A;
-  gnss_faults faults;           ///< --gnss-outage, --gnss-jump (in the order given)
-  double gate_probability = 0;  ///< --gate: the NIS gate of every update (0: off)
+/// Everything the command line decides: the campaign (what is computed) and how this invocation
+/// runs it (threads, budget, shard, output folder).
+struct app_options : campaign {
   unsigned threads = 1;
   bool budget = false;              ///< --budget: also write budget.json (runs/budget.hpp)
   std::optional<shard_spec> shard;  ///< only this slice of the runs (--shard i/n)
@@ -146,9 +60,9 @@ struct merge_options {
 using invocation = std::variant<app_options, merge_options>;
 
 /// The options that decide the numbers of a Monte Carlo, as a canonical command line (no
-/// --threads, --shard or --out, which do not): the shards of one campaign must agree on it, and
-/// merge parses it back to rebuild the cases.
-inline std::vector<std::string> canonical_args(const app_options& o) {
+/// --threads, --budget, --shard or --out, which do not): the shards of one campaign must agree on
+/// it, and merge parses it back to rebuild the cases (campaign_from_args).
+inline std::vector<std::string> canonical_args(const campaign& o) {
   std::vector<std::string> a;
   if (o.sweep) {
     a.push_back("--sweep");
@@ -463,6 +377,19 @@ inline std::optional<invocation> parse_command_line(int argc, const char* const*
   if (out_text.empty()) throw usage_error("--out: empty folder name");
   o.out = out_text;
   return o;
+}
+
+/// The campaign of a canonical command line (canonical_args read back, for a merge): nothing when
+/// it is not that of a whole run (--help, merge, --shard); usage_error when it does not parse.
+inline std::optional<campaign> campaign_from_args(const std::vector<std::string>& args) {
+  std::vector<const char*> argv{"kf-hydrofoil"};
+  for (const std::string& a : args) argv.push_back(a.c_str());
+  std::ostringstream help;
+  const std::optional<invocation> parsed =
+      parse_command_line(static_cast<int>(argv.size()), argv.data(), help);
+  const app_options* o = parsed ? std::get_if<app_options>(&*parsed) : nullptr;
+  if (o == nullptr || o->shard) return std::nullopt;
+  return static_cast<const campaign&>(*o);
 }
 
 }  // namespace hydrofoil::app

@@ -24,8 +24,10 @@
 #include "hydrofoil/app/output_dir.hpp"
 #include "hydrofoil/app/progress.hpp"
 #include "hydrofoil/app/report.hpp"
+#include "hydrofoil/runs/campaign.hpp"
 #include "hydrofoil/runs/monte_carlo.hpp"
 #include "hydrofoil/runs/shard.hpp"
+#include "hydrofoil/runs/usage_error.hpp"
 
 namespace {
 
@@ -124,12 +126,7 @@ void write_results(output_dir& out, const app_options& o, const std::string& com
   }
   std::optional<budget_result> budget;
   if (o.budget) {
-    run_options ro;
-    ro.trajectory = o.trajectory;
-    ro.reading = o.reading;
-    ro.sigma_hm = o.sigma_hm;
-    ro.speed_log = o.speed_log;
-    budget = error_budget_along_truth(ro);
+    budget = error_budget_along_truth(first_run(o, o.trajectory, o.speed_log));
     write_json(out.staged("budget.json"), budget_json(*budget));
     written.push_back("budget.json");
   }
@@ -186,7 +183,9 @@ int run_shard(const app_options& o, const std::vector<case_spec>& cases, const s
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   write_shard_file(out.staged(shard_file_name),
-                   shard_header(o, command, all_jobs(cases).size(), timeseries, wall), lines);
+                   shard_header(shard, canonical_args(o), o.threads, command,
+                                all_jobs(cases).size(), timeseries, wall),
+                   lines);
   written.push_back(shard_file_name);
   out.commit();
 
@@ -200,20 +199,23 @@ int run_shard(const app_options& o, const std::vector<case_spec>& cases, const s
 /// merge SHARD_DIR... --out DIR: the files of the single-machine run from the shards.
 int run_merge(const merge_options& m, const std::string& command,
               std::chrono::steady_clock::time_point start) {
-  merged_campaign campaign = merge_shards(m.shards);  // every check before anything is written
-  campaign.options.out = m.out;
+  // Every check before anything is written.
+  merged_campaign merged = merge_shards(m.shards, campaign_from_args);
+  app_options o;
+  static_cast<campaign&>(o) = merged.options;
+  o.threads = merged.threads;
+  o.out = m.out;
   output_dir out(m.out);
-  const std::vector<case_outcome> results =
-      combine_cases(campaign.cases, std::move(campaign.records));
+  const std::vector<case_outcome> results = combine_cases(merged.cases, std::move(merged.records));
   write_results(
-      out, campaign.options, command, results,
+      out, o, command, results,
       [&](std::size_t c, const std::filesystem::path& to) {
-        std::filesystem::copy_file(campaign.timeseries[c], to,
+        std::filesystem::copy_file(merged.timeseries[c], to,
                                    std::filesystem::copy_options::overwrite_existing);
       },
       start,
-      "kf-hydrofoil: " + describe(campaign.options) + "; merged from " +
-          std::to_string(campaign.shards) + (campaign.shards == 1 ? " shard" : " shards"));
+      "kf-hydrofoil: " + describe(o) + "; merged from " + std::to_string(merged.shards) +
+          (merged.shards == 1 ? " shard" : " shards"));
   return 0;
 }
 

@@ -12,7 +12,7 @@
 #include <system_error>
 #include <vector>
 
-#include "hydrofoil/app/command_line.hpp"
+#include "hydrofoil/runs/usage_error.hpp"
 
 namespace hydrofoil::app {
 

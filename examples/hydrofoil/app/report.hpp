@@ -12,9 +12,12 @@
 #include <string>
 #include <vector>
 
-#include "hydrofoil/app/command_line.hpp"
 #include "hydrofoil/app/units.hpp"
+#include "hydrofoil/runs/filter_id.hpp"
 #include "hydrofoil/runs/monte_carlo.hpp"
+#include "hydrofoil/runs/names.hpp"
+#include "hydrofoil/runs/run.hpp"
+#include "hydrofoil/spec/constants.hpp"
 
 namespace hydrofoil::app {
 
@@ -27,9 +30,6 @@ inline requirement_check check_requirements(const case_stats& s) {
   return {s.trim.sigma_cruise / deg < required_trim_deg,
           s.aoa.sigma_cruise / deg < required_aoa_deg, s.height.sigma_cruise < required_height_m};
 }
-
-/// The CSV file of a case's first run.
-inline std::string timeseries_file(filter_id f) { return "timeseries_" + name(f) + ".csv"; }
 
 /// A count of the Monte Carlo: its total over the runs and the mean per run.
 inline nlohmann::ordered_json count_json(std::int64_t total, int runs) {

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // One run of spec Part B with the total-state model of kf_model/ins_model.hpp run by kf::ekf,
 // kf::ukf, kf::sr_ekf or kf::sr_ukf: the same truth, sensors and records (run_result, epoch) as
-// run.hpp's article filter, so that the app treats all five filters alike.
+// article_run.hpp's article filter, so that the app treats all five filters alike.
 #pragma once
 
 #include <cmath>
@@ -25,24 +25,6 @@
 #include "kf/ukf.hpp"
 
 namespace hydrofoil {
-
-/// Which kf filter runs the model.
-enum class filter_kind { ekf, ukf, sr_ekf, sr_ukf };
-
-/// The name of Part C's `filter` key: "ekf", "ukf", "sr-ekf", "sr-ukf".
-inline const char* to_string(filter_kind k) {
-  switch (k) {
-    case filter_kind::ekf:
-      return "ekf";
-    case filter_kind::ukf:
-      return "ukf";
-    case filter_kind::sr_ekf:
-      return "sr-ekf";
-    case filter_kind::sr_ukf:
-      return "sr-ukf";
-  }
-  return "?";
-}
 
 namespace kf_run {
 
@@ -81,9 +63,27 @@ bool applied(const Result& r, const char* what, double t) {
   fail(what, r.status, t);
 }
 
-/// Runs one scenario with one seed through the filter type Filter over ins_model.
+}  // namespace kf_run
+
+/// Runs one scenario with one seed through the kf filter Filter (kf::ekf, kf::ukf, kf::sr_ekf or
+/// kf::sr_ukf over ins_model): predict per 0.1 s block of 10 IMU samples, the article's
+/// 5-component GNSS + height update at 1 Hz, then the speed log if o.speed_log. The article-filter
+/// options o.F_variant and o.linearize_on have no meaning here (the Jacobian is the algorithm's
+/// own, by AD): anything but their defaults throws std::invalid_argument. o.faults and
+/// o.gate_probability act as in the article's run: an update rejected by the NIS gate
+/// (kf::status::gated) is counted in run_result::updates; any other failed predict or update
+/// throws std::runtime_error.
 template <class Filter>
-run_result simulate(const run_options& o) {
+run_result simulate_kf(const run_options& o) {
+  if (o.F_variant != error_model::variant::coupled)
+    throw std::invalid_argument(
+        "simulate_kf: F_variant is an article-filter option (the kf model's F is its own, by AD)");
+  if (o.linearize_on != run_options::linearization::estimate)
+    throw std::invalid_argument(
+        "simulate_kf: the covariance along the truth is an article-filter option");
+  using kf_run::applied;
+  using kf_run::fail;
+  using kf_run::record;
   run_result out;
   out.options = o;
   run_world world(o);
@@ -144,35 +144,6 @@ run_result simulate(const run_options& o) {
     out.epochs.push_back(record(k * dt_imu, ts, instruments, filter.x(), filter.P(), P0, m));
   }
   return out;
-}
-
-}  // namespace kf_run
-
-/// Runs one scenario with one seed through the kf filter `kind` over ins_model (predict per
-/// 0.1 s block of 10 IMU samples, the article's 5-component GNSS + height update at 1 Hz, then
-/// the speed log if o.speed_log). The article-filter options o.F_variant and o.linearize_on have
-/// no meaning here (the Jacobian is the algorithm's own, by AD): anything but their defaults
-/// throws std::invalid_argument. o.faults and o.gate_probability act as in simulate(): an update
-/// rejected by the NIS gate (kf::status::gated) is counted in run_result::updates; any other
-/// failed predict or update throws std::runtime_error.
-inline run_result simulate_kf(filter_kind kind, const run_options& o) {
-  if (o.F_variant != error_model::variant::coupled)
-    throw std::invalid_argument(
-        "simulate_kf: F_variant is an article-filter option (the kf model's F is its own, by AD)");
-  if (o.linearize_on != run_options::linearization::estimate)
-    throw std::invalid_argument(
-        "simulate_kf: the covariance along the truth is an article-filter option");
-  switch (kind) {
-    case filter_kind::ekf:
-      return kf_run::simulate<kf::ekf<ins_model>>(o);
-    case filter_kind::ukf:
-      return kf_run::simulate<kf::ukf<ins_model>>(o);
-    case filter_kind::sr_ekf:
-      return kf_run::simulate<kf::sr_ekf<ins_model>>(o);
-    case filter_kind::sr_ukf:
-      return kf_run::simulate<kf::sr_ukf<ins_model>>(o);
-  }
-  throw std::invalid_argument("simulate_kf: unknown filter_kind");
 }
 
 }  // namespace hydrofoil

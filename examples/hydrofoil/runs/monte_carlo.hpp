@@ -15,31 +15,18 @@
 #include <functional>
 #include <mutex>
 #include <optional>
+#include <string>
 #include <thread>
 #include <vector>
 
-#include "hydrofoil/app/command_line.hpp"
-#include "hydrofoil/runs/kf_run.hpp"
+#include "hydrofoil/article/error_model.hpp"
+#include "hydrofoil/runs/campaign.hpp"
+#include "hydrofoil/runs/filter_id.hpp"
 #include "hydrofoil/runs/run.hpp"
+#include "hydrofoil/runs/run_filter.hpp"
+#include "hydrofoil/sim/faults.hpp"
 
-namespace hydrofoil::app {
-
-/// One run of one filter: the article's (simulate) or one of kf's four (simulate_kf).
-inline run_result run_filter(filter_id f, const run_options& o) {
-  switch (f) {
-    case filter_id::article:
-      return simulate(o);
-    case filter_id::ekf:
-      return simulate_kf(filter_kind::ekf, o);
-    case filter_id::ukf:
-      return simulate_kf(filter_kind::ukf, o);
-    case filter_id::sr_ekf:
-      return simulate_kf(filter_kind::sr_ekf, o);
-    case filter_id::sr_ukf:
-      return simulate_kf(filter_kind::sr_ukf, o);
-  }
-  return simulate(o);
-}
+namespace hydrofoil {
 
 /// The 360° turn of B§2 (turn 3), where the article-literal F diverges.
 inline constexpr double turn3_begin = 800.0, turn3_end = 980.0;
@@ -223,13 +210,6 @@ inline case_stats combine(const std::vector<run_summary>& runs) {
   return c;
 }
 
-/// One case: a filter, the options of its first run, and how many seeds (seed, seed + 1, …).
-struct case_spec {
-  filter_id filter = filter_id::article;
-  run_options options;
-  int runs = 1;
-};
-
 /// What one case gives back: its statistics and the time series of its first seed.
 struct case_outcome {
   case_spec spec;
@@ -237,36 +217,8 @@ struct case_outcome {
   run_result first;
 };
 
-/// The cases of one invocation: each filter on the scenario, or each filter × speed × log for
-/// the sweep (without the log first, then with it).
-inline std::vector<case_spec> build_cases(const app_options& o) {
-  run_options base;
-  base.seed = o.seed;
-  base.reading = o.reading;
-  base.F_variant = o.F_variant;
-  base.sigma_hm = o.sigma_hm;
-  base.faults = o.faults;
-  base.gate_probability = o.gate_probability;
-  std::vector<case_spec> cases;
-  for (filter_id f : o.filters) {
-    if (!o.sweep) {
-      run_options r = base;
-      r.trajectory = o.trajectory;
-      r.speed_log = o.speed_log;
-      cases.push_back({f, r, o.runs});
-      continue;
-    }
-    for (double U : sweep_speeds) {
-      for (bool log : {false, true}) {
-        run_options r = base;
-        r.trajectory = scenario::constant_speed(U);
-        r.speed_log = log;
-        cases.push_back({f, r, o.runs});
-      }
-    }
-  }
-  return cases;
-}
+/// The CSV file of a case's first run.
+inline std::string timeseries_file(filter_id f) { return "timeseries_" + name(f) + ".csv"; }
 
 /// One run of the Monte Carlo: run index i of case c, with the seed cases[c].options.seed + i.
 struct job {
@@ -383,4 +335,4 @@ inline std::vector<case_outcome> run_cases(const std::vector<case_spec>& cases, 
   return combine_cases(cases, run_jobs(cases, all_jobs(cases), threads, done, stop));
 }
 
-}  // namespace hydrofoil::app
+}  // namespace hydrofoil

@@ -8,6 +8,7 @@
 // the statistics are the same bit for bit.
 #pragma once
 
+#include <algorithm>
 #include <bit>
 #include <charconv>
 #include <cmath>
@@ -15,22 +16,21 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <utility>
-#include <variant>
 #include <vector>
 
-#include "hydrofoil/app/command_line.hpp"
-#include "hydrofoil/app/report.hpp"
+#include "hydrofoil/runs/campaign.hpp"
 #include "hydrofoil/runs/monte_carlo.hpp"
+#include "hydrofoil/runs/usage_error.hpp"
 #include "kf/version.hpp"
 
-namespace hydrofoil::app {
+namespace hydrofoil {
 
 /// The file a shard writes into its --out folder (beside the time series of the runs 0 it ran).
 inline constexpr const char* shard_file_name = "shard.json";
@@ -267,21 +267,23 @@ inline void write_shard_file(const std::filesystem::path& path,
   if (!f) throw std::runtime_error("cannot write " + path.string());
 }
 
-/// The header of a shard's shard.json: what wrote it, the options that decide the numbers, which
-/// shard, the time series it wrote ({case, file}) and its wall time.
-inline nlohmann::ordered_json shard_header(const app_options& o, const std::string& command,
+/// The header of a shard's shard.json: what wrote it, the options that decide the numbers (the
+/// campaign's canonical command line), which shard, the time series it wrote ({case, file}) and
+/// its wall time.
+inline nlohmann::ordered_json shard_header(const shard_spec& s,
+                                           const std::vector<std::string>& options,
+                                           unsigned threads, const std::string& command,
                                            std::size_t jobs,
                                            const nlohmann::ordered_json& timeseries,
                                            double wall_time_s) {
-  const shard_spec s = o.shard.value_or(shard_spec{});
   return {{"app", "kf-hydrofoil"},
           {"format", shard_format},
           {"build", build_id()},
           {"command", command},
-          {"options", canonical_args(o)},
+          {"options", options},
           {"shard", {{"index", s.index}, {"count", s.count}}},
           {"jobs", jobs},
-          {"threads", o.threads},
+          {"threads", threads},
           {"timeseries", timeseries},
           {"wall_time_s", wall_time_s}};
 }
@@ -388,19 +390,25 @@ inline std::string first_difference(const std::vector<std::string>& a,
   return "the same options in another order";
 }
 
-/// A campaign put back together: the options of its shards (threads: the largest any shard
-/// used), the cases, every run's record at its run index, and per case the CSV of its run 0.
+/// A campaign put back together: the options of its shards, the largest thread count any shard
+/// used, the cases, every run's record at its run index, and per case the CSV of its run 0.
 struct merged_campaign {
-  app_options options;
+  campaign options;
+  unsigned threads = 1;
   std::vector<case_spec> cases;
   run_records records;
   std::vector<std::filesystem::path> timeseries;  ///< [case]; empty for --sweep
   int shards = 0;
 };
 
+/// Reads a campaign back from its canonical command line (shard.json's "options"): nothing when
+/// the options are not those of a whole run; throws usage_error when they do not parse.
+using campaign_parser = std::function<std::optional<campaign>(const std::vector<std::string>&)>;
+
 /// Reads and checks the shard folders of one campaign; throws usage_error (exit 2) with one
 /// sentence for anything that would not give the single-machine result.
-inline merged_campaign merge_shards(const std::vector<std::filesystem::path>& dirs) {
+inline merged_campaign merge_shards(const std::vector<std::filesystem::path>& dirs,
+                                    const campaign_parser& parse_options) {
   std::vector<shard_header_data> shards;
   for (const std::filesystem::path& d : dirs) shards.push_back(read_shard_header(d));
 
@@ -445,23 +453,16 @@ inline merged_campaign merge_shards(const std::vector<std::filesystem::path>& di
   merged_campaign m;
   m.shards = n;
   {
-    std::vector<const char*> argv{"kf-hydrofoil"};
-    for (const std::string& a : first.args) argv.push_back(a.c_str());
-    std::ostringstream help;
-    std::optional<invocation> parsed;
+    std::optional<campaign> c;
     try {
-      parsed = parse_command_line(static_cast<int>(argv.size()), argv.data(), help);
+      c = parse_options(first.args);
     } catch (const usage_error& e) {
       throw usage_error("merge: " + first.file + ": its options do not parse (" + e.what() + ")");
     }
-    const app_options* o = parsed ? std::get_if<app_options>(&*parsed) : nullptr;
-    if (o == nullptr || o->shard)
-      throw usage_error("merge: " + first.file + ": its options are not those of a run");
-    m.options = *o;
+    if (!c) throw usage_error("merge: " + first.file + ": its options are not those of a run");
+    m.options = *c;
   }
-  m.options.threads = 1;
-  for (const shard_header_data& s : shards)
-    m.options.threads = std::max(m.options.threads, s.threads);
+  for (const shard_header_data& s : shards) m.threads = std::max(m.threads, s.threads);
   m.cases = build_cases(m.options);
   const std::vector<job> all = all_jobs(m.cases);
   m.records = run_records(m.cases);
@@ -517,4 +518,4 @@ inline merged_campaign merge_shards(const std::vector<std::filesystem::path>& di
   return m;
 }
 
-}  // namespace hydrofoil::app
+}  // namespace hydrofoil
