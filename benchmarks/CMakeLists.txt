@@ -12,7 +12,7 @@ foreach(source ${bench_sources})
   add_executable(${name} ${source})
   target_link_libraries(${name} PRIVATE kf::kf kf_warnings benchmark::benchmark benchmark::benchmark_main)
   if(name MATCHES "^(hydrofoil|scenario)_bench$")
-    target_link_libraries(${name} PRIVATE kf_hydrofoil)
+    target_link_libraries(${name} PRIVATE kf_hydrofoil_runs)  # scenario_bench: run_filter
   endif()
   if(KF_BUILD_TESTS)
     add_test(NAME benchmark_smoke.${name}

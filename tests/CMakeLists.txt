@@ -40,7 +40,7 @@ endif()
 # The hydrofoil model's tests need its headers (examples/hydrofoil), so they exist with the examples.
 if(TARGET kf_hydrofoil AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/hydrofoil_test.cpp)
   kf_add_test(hydrofoil_test hydrofoil_test.cpp)
-  target_link_libraries(hydrofoil_test PRIVATE kf_hydrofoil)
+  target_link_libraries(hydrofoil_test PRIVATE kf_hydrofoil_runs)
 endif()
 
 # The soak (docs/soak.md): hours of hydrofoil cruise per filter, in double and in float, labelled

@@ -1,8 +1,15 @@
 # The hydrofoil AHRS/INS aided by GNSS (spec: docs/spec/hydrofoil-ahrs.md): header-only model,
-# included as "hydrofoil/<header>.hpp".
+# included as "hydrofoil/<room>/<header>.hpp" (README.md maps the rooms).
 add_library(kf_hydrofoil INTERFACE)
 target_include_directories(kf_hydrofoil INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(kf_hydrofoil INTERFACE kf::kf)
+
+# One run of each filter (runs/run_filter.hpp), one translation unit per filter: they build in
+# parallel, and none needs the memory that the app as one unit needed. The app, hydrofoil_test and
+# scenario_bench link them.
+add_library(kf_hydrofoil_runs STATIC runs/run_article.cpp runs/run_ekf.cpp runs/run_ukf.cpp
+                                     runs/run_sr_ekf.cpp runs/run_sr_ukf.cpp)
+target_link_libraries(kf_hydrofoil_runs PUBLIC kf_hydrofoil PRIVATE kf_warnings)
 
 # kf-hydrofoil, the app of spec Part C: CLI11 and nlohmann-json are Debian's header-only packages
 # (libcli11-dev installs CLI11Config.cmake with the target CLI11::CLI11).
@@ -10,7 +17,7 @@ find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json 3.10 CONFIG REQUIRED)
 find_package(Threads REQUIRED)
 add_executable(kf-hydrofoil app/main.cpp)
-target_link_libraries(kf-hydrofoil PRIVATE kf_hydrofoil kf_warnings CLI11::CLI11
+target_link_libraries(kf-hydrofoil PRIVATE kf_hydrofoil_runs kf_warnings CLI11::CLI11
                                            nlohmann_json::nlohmann_json Threads::Threads)
 
 if(KF_BUILD_TESTS)

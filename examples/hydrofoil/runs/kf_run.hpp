@@ -17,12 +17,8 @@
 #include "hydrofoil/sim/faults.hpp"
 #include "hydrofoil/spec/constants.hpp"
 #include "kf/autodiff.hpp"
-#include "kf/ekf.hpp"
 #include "kf/options.hpp"
 #include "kf/result.hpp"
-#include "kf/sr_ekf.hpp"
-#include "kf/sr_ukf.hpp"
-#include "kf/ukf.hpp"
 
 namespace hydrofoil {
 

@@ -1,0 +1,12 @@
+// SPDX-License-Identifier: MIT
+// kf::sr_ekf's run over ins_model, compiled on its own (run_filter.hpp says why).
+#include "hydrofoil/kf_model/ins_model.hpp"
+#include "hydrofoil/runs/kf_run.hpp"
+#include "hydrofoil/runs/run_filter.hpp"
+#include "kf/sr_ekf.hpp"
+
+namespace hydrofoil {
+
+run_result run_sr_ekf(const run_options& o) { return simulate_kf<kf::sr_ekf<ins_model>>(o); }
+
+}  // namespace hydrofoil
