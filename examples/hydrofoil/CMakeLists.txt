@@ -4,11 +4,13 @@ add_library(kf_hydrofoil INTERFACE)
 target_include_directories(kf_hydrofoil INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(kf_hydrofoil INTERFACE kf::kf)
 
-# One run of each filter (runs/run_filter.hpp), one translation unit per filter: they build in
-# parallel, and none needs the memory that the app as one unit needed. The app, hydrofoil_test and
+# One run of each filter (runs/run_filter.hpp), one translation unit per filter, and the error
+# budget (runs/budget.hpp), as costly to compile as a run, in one more: they build in parallel,
+# and none needs the memory that the app as one unit needed. The app, hydrofoil_test and
 # scenario_bench link them.
 add_library(kf_hydrofoil_runs STATIC runs/run_article.cpp runs/run_ekf.cpp runs/run_ukf.cpp
-                                     runs/run_sr_ekf.cpp runs/run_sr_ukf.cpp)
+                                     runs/run_sr_ekf.cpp runs/run_sr_ukf.cpp
+                                     runs/budget.cpp)
 target_link_libraries(kf_hydrofoil_runs PUBLIC kf_hydrofoil PRIVATE kf_warnings)
 
 # kf-hydrofoil, the app of spec Part C: CLI11 and nlohmann-json are Debian's header-only packages
