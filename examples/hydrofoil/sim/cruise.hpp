@@ -2,14 +2,13 @@
 // A foil-borne cruise of any length, for soak runs: FAST's trajectory (scenario.hpp) is 1200 s
 // long, so this is a racetrack patrol defined for every t ≥ 0 by periodic formulas — 18 m/s,
 // foil-borne (Fo = 1) with B§2's foil-borne waves, straight legs joined by coordinated 180° turns —
-// and its truth on the 100 Hz grid, derived by B§4 exactly as truth_generator does for FAST.
+// and its truth on the 100 Hz grid, walked by the same truth_walk as FAST's (scenario.hpp).
 #pragma once
 
 #include <cmath>
 
 #include "hydrofoil/sim/scenario.hpp"
 #include "hydrofoil/spec/constants.hpp"
-#include "hydrofoil/spec/earth.hpp"
 #include "hydrofoil/spec/shapes.hpp"
 
 namespace hydrofoil {
@@ -63,34 +62,7 @@ struct cruise_track {
   }
 };
 
-/// The truth of a cruise on the 100 Hz grid t_k = k dt_imu: phi and lambda integrated by the
-/// trapezoidal rule, everything else by derive_truth (B§4), as truth_generator does for FAST.
-class cruise_truth {
- public:
-  explicit cruise_truth(cruise_track track = {}) : track_(track) {
-    current_ = derive_truth(track_.at(0.0), phi0, lambda0);
-  }
-
-  long long k() const { return k_; }
-  double t() const { return static_cast<double>(k_) * dt_imu; }
-  const truth_sample& sample() const { return current_; }
-  const cruise_track& track() const { return track_; }
-
-  /// Moves to t_{k+1}.
-  void advance() {
-    const truth_sample& prev = current_;
-    const kinematics next = track_.at(static_cast<double>(k_ + 1) * dt_imu);
-    const double phi = prev.phi + 0.5 * dt_imu * (phi_dot(prev.kin.v) + phi_dot(next.v));
-    const double lambda =
-        prev.lambda + 0.5 * dt_imu * (lambda_dot(prev.kin.v, prev.phi) + lambda_dot(next.v, phi));
-    current_ = derive_truth(next, phi, lambda);
-    ++k_;
-  }
-
- private:
-  cruise_track track_;
-  long long k_ = 0;
-  truth_sample current_;
-};
+/// The truth of a cruise on the 100 Hz grid t_k = k dt_imu, by scenario.hpp's walk (as FAST's).
+using cruise_truth = truth_walk<cruise_track>;
 
 }  // namespace hydrofoil

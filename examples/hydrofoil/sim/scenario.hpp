@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
 // The truth of spec Part B as closed-form functions of time: FAST (take-off, three turns,
 // landing), SLOW (0.5 m/s hull-borne) and CONST(U); then the derived truth of B§4 (C, a^k, the
-// specific force, the ideal IMU outputs, AoA, log) with phi, lambda integrated on the 100 Hz grid.
+// specific force, the ideal IMU outputs, AoA, log) with phi, lambda integrated on the 100 Hz grid
+// by truth_walk, for these trajectories and for the soak's cruise (cruise.hpp).
 #pragma once
 
 #include <cmath>
@@ -155,22 +156,27 @@ inline truth_sample derive_truth(const kinematics& kin, double phi, double lambd
   return s;
 }
 
-/// Walks the 100 Hz grid t_k = k dt_imu, k = 0, 1, …, integrating phi and lambda by the trapezoidal
-/// rule (B§2) and deriving the truth at every sample.
-class truth_generator {
+/// Walks the 100 Hz grid t_k = k dt_imu, k = 0, 1, … of a trajectory (anything whose
+/// `kinematics at(double t) const` gives B§2's kinematics: scenario, or cruise.hpp's
+/// cruise_track), integrating phi and lambda by the trapezoidal rule (B§2) and deriving the truth
+/// at every sample (B§4). One walk for every trajectory, so that the soak's cruise has FAST's
+/// truth.
+template <class Trajectory>
+class truth_walk {
  public:
-  explicit truth_generator(scenario sc) : sc_(sc) {
-    current_ = derive_truth(sc_.at(0.0), phi0, lambda0);
+  explicit truth_walk(Trajectory path = {}) : trajectory_(path) {
+    current_ = derive_truth(trajectory_.at(0.0), phi0, lambda0);
   }
 
-  int k() const { return k_; }
+  long long k() const { return k_; }
+  double t() const { return static_cast<double>(k_) * dt_imu; }
   const truth_sample& sample() const { return current_; }
-  const scenario& trajectory() const { return sc_; }
+  const Trajectory& trajectory() const { return trajectory_; }
 
   /// Moves to t_{k+1}.
   void advance() {
     const truth_sample& prev = current_;
-    const kinematics next = sc_.at((k_ + 1) * dt_imu);
+    const kinematics next = trajectory_.at(static_cast<double>(k_ + 1) * dt_imu);
     const double phi = prev.phi + 0.5 * dt_imu * (phi_dot(prev.kin.v) + phi_dot(next.v));
     // lambda' = v_E/(R cos phi) at each end, each with its own latitude.
     const double lambda =
@@ -180,9 +186,12 @@ class truth_generator {
   }
 
  private:
-  scenario sc_;
-  int k_ = 0;
+  Trajectory trajectory_;
+  long long k_ = 0;
   truth_sample current_;
 };
+
+/// The truth of FAST, SLOW or CONST(U).
+using truth_generator = truth_walk<scenario>;
 
 }  // namespace hydrofoil
