@@ -17,7 +17,6 @@
 #include "hydrofoil/article/article_filter.hpp"
 #include "hydrofoil/article/error_model.hpp"
 #include "hydrofoil/article/nominal.hpp"
-#include "hydrofoil/article/van_loan.hpp"
 #include "hydrofoil/kf_model/ins_model.hpp"
 #include "hydrofoil/kf_model/measurements.hpp"
 #include "hydrofoil/runs/article_run.hpp"
@@ -31,6 +30,8 @@
 #include "hydrofoil/spec/earth.hpp"
 #include "hydrofoil/spec/frames.hpp"
 #include "kf/autodiff.hpp"
+#include "kf/detail/expm.hpp"
+#include "kf/discretize.hpp"
 #include "kf/ekf.hpp"
 #include "kf/random.hpp"
 #include "support/eigen_doctest.hpp"
@@ -307,13 +308,13 @@ TEST_CASE("expm and Van Loan are exact on a double integrator driven by white ac
   const kf::matrix<2, 1> G{{0}, {1}};
   const kf::matrix<1, 1> Qc{{0.3}};
   const double h = 0.1;
-  const discrete_model<2> d = discretize_van_loan<2, 1>(F, G, Qc, h);
+  const kf::discrete_model<2> d = kf::discretize_van_loan(F, G, Qc, h);
   CHECK(near(d.Phi, M2{{1, h}, {0, 1}}, exact_tol, 0.0));
   const M2 Qd_exact = 0.3 * M2{{h * h * h / 3, h * h / 2}, {h * h / 2, h}};
   CHECK(near(d.Qd, Qd_exact, exact_tol, 0.0));
   // A rotation generator: expm gives cos and sin (a case that needs scaling and squaring).
   const double a = 3.0;
-  const M2 rot = expm<2>(M2{{0, -a}, {a, 0}});
+  const M2 rot = kf::detail::expm(M2{{0, -a}, {a, 0}});
   CHECK(near(rot, M2{{std::cos(a), -std::sin(a)}, {std::sin(a), std::cos(a)}}, 1e-13, 0.0));
 }
 
@@ -325,19 +326,18 @@ TEST_CASE("the block-wise Van Loan equals the exponential of the whole augmented
     const linearization_point p = truth_point_at(t);
     const error_model::matrix F = model.F(p);
     const error_model::noise_matrix G = model.G(p);
-    const discrete_model<n> d =
-        discretize_van_loan<n, error_model::noise_size>(F, G, model.Qc(), block_dt);
+    const kf::discrete_model<n> d = kf::discretize_van_loan(F, G, model.Qc(), block_dt);
     kf::matrix<2 * n, 2 * n> M = kf::matrix<2 * n, 2 * n>::Zero();
     M.topLeftCorner<n, n>() = -F * block_dt;
     M.topRightCorner<n, n>() = G * model.Qc() * G.transpose() * block_dt;
     M.bottomRightCorner<n, n>() = F.transpose() * block_dt;
-    const kf::matrix<2 * n, 2 * n> Ex = expm<2 * n>(M);
+    const kf::matrix<2 * n, 2 * n> Ex = kf::detail::expm(M);
     const error_model::matrix Phi = Ex.bottomRightCorner<n, n>().transpose();
     const error_model::matrix Qd = Phi * Ex.topRightCorner<n, n>();
     CAPTURE(t);
     CHECK(near(d.Phi, Phi, 0.0, van_loan_tol));
     CHECK(near(d.Qd, Qd, 0.0, 1e3 * van_loan_tol));  // Qd: products of entries 1e-14..1
-    CHECK(near(d.Phi, expm<n>(F * block_dt), 0.0, van_loan_tol));
+    CHECK(near(d.Phi, kf::detail::expm(error_model::matrix(F * block_dt)), 0.0, van_loan_tol));
   }
 }
 
@@ -404,7 +404,7 @@ propagated_error propagate_small_error(error_model::variant variant, double t0, 
     const imu_sample m = perfect.measure(truth.sample());
     ref.step(m);
     per.step(m);
-    x = expm<error_model::size>(model.F(ref.state().point()) * dt_imu) * x;
+    x = kf::detail::expm(error_model::matrix(model.F(ref.state().point()) * dt_imu)) * x;
   }
   const nominal_state &a = per.state(), &b = ref.state();
   propagated_error out;
@@ -695,8 +695,8 @@ TEST_CASE("the AD Jacobian of f is the coupled F: the roll coupling appears by i
     const error_model::matrix Fl = 0.5 * (literal.F(p0) + literal.F(p1));
     const double tol = 2 * Omega_earth * p0.v.norm() * dt + std::abs(p0.K_dot) * g * dt * dt / 2 +
                        1e-6;  // + F's variation over the step
-    const error_model::matrix to_coupled = J - expm<error_model::size>(Fc * dt);
-    const error_model::matrix to_literal = J - expm<error_model::size>(Fl * dt);
+    const error_model::matrix to_coupled = J - kf::detail::expm(error_model::matrix(Fc * dt));
+    const error_model::matrix to_literal = J - kf::detail::expm(error_model::matrix(Fl * dt));
     // Where the two Fs differ: the column F[:, dtheta] times kᵀ (rows dpsi and dv, columns dK,
     // dpsi, dv_N, dv_E).
     const error_model::matrix coupling = (Fc - Fl) * dt;

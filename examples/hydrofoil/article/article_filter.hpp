@@ -16,9 +16,9 @@
 
 #include "hydrofoil/article/error_model.hpp"
 #include "hydrofoil/article/nominal.hpp"
-#include "hydrofoil/article/van_loan.hpp"
 #include "hydrofoil/sim/sensors.hpp"
 #include "kf/chi_square.hpp"
+#include "kf/discretize.hpp"
 
 namespace hydrofoil {
 
@@ -70,8 +70,8 @@ class article_filter {
     if (W_count_ > 0) p.W = W_sum_ / static_cast<double>(W_count_);
     W_sum_.setZero();
     W_count_ = 0;
-    const discrete_model<n> d = discretize_van_loan<n, error_model::noise_size>(
-        model_.F(p), model_.G(p), model_.Qc(), block);
+    const kf::discrete_model<n> d =
+        kf::discretize_van_loan(model_.F(p), model_.G(p), model_.Qc(), block);
     P_ = d.Phi * P_ * d.Phi.transpose() + d.Qd;
     symmetrize();
   }

@@ -9,10 +9,10 @@
 #include <vector>
 
 #include "hydrofoil/article/error_model.hpp"
-#include "hydrofoil/article/van_loan.hpp"
 #include "hydrofoil/runs/run.hpp"
 #include "hydrofoil/sim/scenario.hpp"
 #include "hydrofoil/spec/sensor_table.hpp"
+#include "kf/discretize.hpp"
 #include "kf/error_budget.hpp"
 
 namespace hydrofoil {
@@ -87,8 +87,8 @@ budget_result error_budget_along_truth(const run_options& o) {
       const error_model::noise_matrix G = e.G(p);
       const auto Qc = e.Qc();
       auto block = [&](const char* name, int first, int count) {
-        const auto d = discretize_van_loan<n, error_model::noise_size>(
-            F, budget_detail::columns(G, first, count), Qc, block_dt);
+        const auto d =
+            kf::discretize_van_loan(F, budget_detail::columns(G, first, count), Qc, block_dt);
         // Van Loan's Qd is Phi (Phi⁻¹ Qd): symmetric and semi-definite only to rounding, and
         // a block that drives few states is singular, so its rounding shows as tiny negative
         // eigenvalues. Clipping them to zero (a change at the rounding level) makes each block
@@ -98,7 +98,7 @@ budget_result error_budget_along_truth(const run_options& o) {
                        eig.eigenvectors().transpose();
         return kf::named_covariance<n>{name, mat(0.5 * (Qj + Qj.transpose()))};
       };
-      const mat Phi = discretize_van_loan<n, error_model::noise_size>(F, G, Qc, block_dt).Phi;
+      const mat Phi = kf::discretize_van_loan(F, G, Qc, block_dt).Phi;
       budget.predict(Phi, {block("gyro noise", error_model::n_g, 1),
                            block("accelerometer noise", error_model::n_x, 3),
                            block("gyro bias walk", error_model::xi_g, 1),
