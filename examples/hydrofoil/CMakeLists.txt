@@ -4,13 +4,15 @@ add_library(kf_hydrofoil INTERFACE)
 target_include_directories(kf_hydrofoil INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(kf_hydrofoil INTERFACE kf::kf)
 
-# One run of each filter (runs/run_filter.hpp), one translation unit per filter, and the error
-# budget (runs/budget.hpp), as costly to compile as a run, in one more: they build in parallel,
-# and none needs the memory that the app as one unit needed. The app, hydrofoil_test and
-# scenario_bench link them.
-add_library(kf_hydrofoil_runs STATIC runs/run_article.cpp runs/run_ekf.cpp runs/run_ukf.cpp
-                                     runs/run_sr_ekf.cpp runs/run_sr_ukf.cpp
-                                     runs/budget.cpp)
+# What the app compiles once, in translation units that build in parallel and none of which needs
+# the memory of the app as one unit: the run of each filter (runs/run_filter.hpp), one unit per
+# filter; the article filter's propagation with the error model's Van Loan, shared by its run and
+# the error budget (article/article_filter.cpp), and its updates (article/article_updates.cpp);
+# the error budget (runs/budget.cpp). The app, hydrofoil_test and scenario_bench link them.
+add_library(
+  kf_hydrofoil_runs STATIC
+  article/article_filter.cpp article/article_updates.cpp runs/run_article.cpp runs/run_ekf.cpp
+  runs/run_ukf.cpp runs/run_sr_ekf.cpp runs/run_sr_ukf.cpp runs/budget.cpp)
 target_link_libraries(kf_hydrofoil_runs PUBLIC kf_hydrofoil PRIVATE kf_warnings)
 
 # kf-hydrofoil, the app of spec Part C: CLI11 and nlohmann-json are Debian's header-only packages

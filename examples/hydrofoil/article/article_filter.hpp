@@ -3,7 +3,9 @@
 // constant per 0.1 s block (evaluated at the block end with the block-mean specific force),
 // Phi and Qd by Van Loan, P at 10 Hz, a Joseph update at 1 Hz, then feedback and reset to zero.
 // Optionally an NIS gate, as kf's filters have: an update whose NIS exceeds the chi-square
-// quantile of its dimension is rejected and leaves P as it was.
+// quantile of its dimension is rejected and leaves P as it was. The propagation and the updates
+// are compiled once each (article_filter.cpp, article_updates.cpp, in kf_hydrofoil_runs): inline,
+// they made the article's run the costliest unit of the app to compile (61 s and 1.8 GB at -O3).
 #pragma once
 
 #include <Eigen/Cholesky>
@@ -32,6 +34,13 @@ inline kf::vector<5> gnss_innovation(const nominal_state& ins, const gnss_sample
 inline double log_innovation(const nominal_state& ins, double v_x_log) {
   return ins.C.col(0).dot(ins.v) - v_x_log;
 }
+
+/// Phi and Qd of the error model over one step dt with F, G and Qc held (Van Loan, by
+/// kf::discretize_van_loan): the filter's 10 Hz propagation and the error budget's
+/// (runs/budget.hpp).
+kf::discrete_model<error_model::size> discretize_error_model(
+    const error_model::matrix& F, const error_model::noise_matrix& G,
+    const kf::matrix<error_model::noise_size, error_model::noise_size>& Qc, double dt);
 
 /// The error-state filter: it owns P (the estimate is zero between updates, since every update is
 /// fed back into the nominal algorithm and reset).
@@ -66,15 +75,7 @@ class article_filter {
 
   /// 10 Hz: P ← Phi P Phiᵀ + Qd over one block, F and G evaluated at p (the block end) with the
   /// block-mean specific force in place of p.W.
-  void propagate(linearization_point p, double block = block_dt) {
-    if (W_count_ > 0) p.W = W_sum_ / static_cast<double>(W_count_);
-    W_sum_.setZero();
-    W_count_ = 0;
-    const kf::discrete_model<n> d =
-        kf::discretize_van_loan(model_.F(p), model_.G(p), model_.Qc(), block);
-    P_ = d.Phi * P_ * d.Phi.transpose() + d.Qd;
-    symmetrize();
-  }
+  void propagate(linearization_point p, double block = block_dt);
 
   /// The estimate of one update and the roll correction it implies, dtheta_total = x3 + k·x;
   /// when the gate rejected the update, accepted is false, x zero and P unchanged.
@@ -86,34 +87,16 @@ class article_filter {
   };
 
   /// 1 Hz: GNSS + height update (Joseph form) at the point p.
-  estimate update(const kf::vector<5>& z, const linearization_point& p) {
-    return finish(joseph<5>(z, error_model::H_gnss(), model_.R_gnss(p.phi)), p);
-  }
+  estimate update(const kf::vector<5>& z, const linearization_point& p);
 
   /// 1 Hz: GNSS + height + speed log, one joint update.
-  estimate update(const kf::vector<5>& z, double z_log, const linearization_point& p) {
-    kf::vector<6> zz;
-    zz << z, z_log;
-    kf::matrix<6, n> H;
-    H << error_model::H_gnss(), model_.H_log(p);
-    kf::matrix<6, 6> R = kf::matrix<6, 6>::Zero();
-    R.topLeftCorner<5, 5>() = model_.R_gnss(p.phi);
-    R(5, 5) = model_.R_log();
-    return finish(joseph<6>(zz, H, R), p);
-  }
+  estimate update(const kf::vector<5>& z, double z_log, const linearization_point& p);
 
   /// 1 Hz without a GNSS fix: the height pseudo-measurement alone, z_h = h^INS − 0.
-  estimate update_height(double z_h, const linearization_point& p) {
-    return finish(joseph<1>(kf::vector<1>{z_h}, error_model::H_height(), R_height()), p);
-  }
+  estimate update_height(double z_h, const linearization_point& p);
 
   /// 1 Hz without a GNSS fix, with the speed log: height and log, one joint update.
-  estimate update_height(double z_h, double z_log, const linearization_point& p) {
-    kf::matrix<2, n> H;
-    H << error_model::H_height(), model_.H_log(p);
-    const kf::matrix<2, 2> R = kf::vector<2>{R_height()(0, 0), model_.R_log()}.asDiagonal();
-    return finish(joseph<2>(kf::vector<2>{z_h, z_log}, H, R), p);
-  }
+  estimate update_height(double z_h, double z_log, const linearization_point& p);
 
  private:
   /// The correction K z and the NIS; nothing changes when the gate rejects the update.
@@ -127,30 +110,11 @@ class article_filter {
     return kf::matrix<1, 1>{{model_.sigma_hm * model_.sigma_hm}};
   }
 
+  /// The Joseph update of dimension M (1, 2, 5 or 6).
   template <int M>
-  correction joseph(const kf::vector<M>& z, const kf::matrix<M, n>& H, const kf::matrix<M, M>& R) {
-    static_assert(M >= 1 && M <= max_dimension);
-    const kf::matrix<M, M> S = H * P_ * H.transpose() + R;
-    const Eigen::LDLT<kf::matrix<M, M>> S_ldlt(S);
-    correction c;
-    c.nis = z.dot(S_ldlt.solve(z));
-    // A NaN NIS (S not positive definite) cannot pass the gate either.
-    if (gated_ && !(c.nis <= limits_[static_cast<std::size_t>(M)])) {
-      c.accepted = false;
-      return c;
-    }
-    const kf::matrix<M, n> HP = H * P_;
-    const kf::matrix<n, M> K = S_ldlt.solve(HP).transpose();  // K = P Hᵀ S⁻¹ (S, P symmetric)
-    const matrix I_KH = matrix::Identity() - K * H;
-    P_ = I_KH * P_ * I_KH.transpose() + K * R * K.transpose();
-    symmetrize();
-    c.x = K * z;
-    return c;
-  }
+  correction joseph(const kf::vector<M>& z, const kf::matrix<M, n>& H, const kf::matrix<M, M>& R);
 
-  estimate finish(const correction& c, const linearization_point& p) const {
-    return {c.x, c.x[error_model::dtheta] + model_.k(p).dot(c.x), c.accepted, c.nis};
-  }
+  estimate finish(const correction& c, const linearization_point& p) const;
 
   void symmetrize() { P_ = (0.5 * (P_ + P_.transpose())).eval(); }
 

@@ -8,11 +8,11 @@
 #include <string>
 #include <vector>
 
+#include "hydrofoil/article/article_filter.hpp"
 #include "hydrofoil/article/error_model.hpp"
 #include "hydrofoil/runs/run.hpp"
 #include "hydrofoil/sim/scenario.hpp"
 #include "hydrofoil/spec/sensor_table.hpp"
-#include "kf/discretize.hpp"
 #include "kf/error_budget.hpp"
 
 namespace hydrofoil {
@@ -88,7 +88,7 @@ budget_result error_budget_along_truth(const run_options& o) {
       const auto Qc = e.Qc();
       auto block = [&](const char* name, int first, int count) {
         const auto d =
-            kf::discretize_van_loan(F, budget_detail::columns(G, first, count), Qc, block_dt);
+            discretize_error_model(F, budget_detail::columns(G, first, count), Qc, block_dt);
         // Van Loan's Qd is Phi (Phi⁻¹ Qd): symmetric and semi-definite only to rounding, and
         // a block that drives few states is singular, so its rounding shows as tiny negative
         // eigenvalues. Clipping them to zero (a change at the rounding level) makes each block
@@ -98,7 +98,7 @@ budget_result error_budget_along_truth(const run_options& o) {
                        eig.eigenvectors().transpose();
         return kf::named_covariance<n>{name, mat(0.5 * (Qj + Qj.transpose()))};
       };
-      const mat Phi = kf::discretize_van_loan(F, G, Qc, block_dt).Phi;
+      const mat Phi = discretize_error_model(F, G, Qc, block_dt).Phi;
       budget.predict(Phi, {block("gyro noise", error_model::n_g, 1),
                            block("accelerometer noise", error_model::n_x, 3),
                            block("gyro bias walk", error_model::xi_g, 1),
