@@ -3,7 +3,7 @@
 // (docs/spec/hydrofoil-ahrs.md): the convention checks of A§1, the error model against finite
 // differences and against the nonlinear algorithm in a turn, the filter's accuracy and
 // consistency on the FAST scenario, the reproducibility of the seeded simulation, and the same
-// system as one total-state kf model (kf_model.hpp) run by kf's four filters.
+// system as one total-state kf model (kf_model/ins_model.hpp) run by kf's four filters.
 #include <Eigen/Cholesky>
 #include <Eigen/Geometry>
 #include <Eigen/LU>
@@ -14,21 +14,24 @@
 #include <string>
 #include <vector>
 
-#include "hydrofoil/article_filter.hpp"
-#include "hydrofoil/budget.hpp"
-#include "hydrofoil/constants.hpp"
-#include "hydrofoil/earth.hpp"
-#include "hydrofoil/error_model.hpp"
-#include "hydrofoil/frames.hpp"
-#include "hydrofoil/kf_measurements.hpp"
-#include "hydrofoil/kf_model.hpp"
-#include "hydrofoil/kf_simulation.hpp"
-#include "hydrofoil/nominal.hpp"
-#include "hydrofoil/scenario.hpp"
-#include "hydrofoil/sensors.hpp"
-#include "hydrofoil/simulation.hpp"
-#include "hydrofoil/van_loan.hpp"
+#include "hydrofoil/article/article_filter.hpp"
+#include "hydrofoil/article/error_model.hpp"
+#include "hydrofoil/article/nominal.hpp"
+#include "hydrofoil/kf_model/ins_model.hpp"
+#include "hydrofoil/kf_model/measurements.hpp"
+#include "hydrofoil/runs/article_run.hpp"
+#include "hydrofoil/runs/budget.hpp"
+#include "hydrofoil/runs/kf_run.hpp"
+#include "hydrofoil/runs/run.hpp"
+#include "hydrofoil/runs/run_filter.hpp"
+#include "hydrofoil/sim/scenario.hpp"
+#include "hydrofoil/sim/sensors.hpp"
+#include "hydrofoil/spec/constants.hpp"
+#include "hydrofoil/spec/earth.hpp"
+#include "hydrofoil/spec/frames.hpp"
 #include "kf/autodiff.hpp"
+#include "kf/detail/expm.hpp"
+#include "kf/discretize.hpp"
 #include "kf/ekf.hpp"
 #include "kf/random.hpp"
 #include "support/eigen_doctest.hpp"
@@ -305,13 +308,13 @@ TEST_CASE("expm and Van Loan are exact on a double integrator driven by white ac
   const kf::matrix<2, 1> G{{0}, {1}};
   const kf::matrix<1, 1> Qc{{0.3}};
   const double h = 0.1;
-  const discrete_model<2> d = discretize_van_loan<2, 1>(F, G, Qc, h);
+  const kf::discrete_model<2> d = kf::discretize_van_loan(F, G, Qc, h);
   CHECK(near(d.Phi, M2{{1, h}, {0, 1}}, exact_tol, 0.0));
   const M2 Qd_exact = 0.3 * M2{{h * h * h / 3, h * h / 2}, {h * h / 2, h}};
   CHECK(near(d.Qd, Qd_exact, exact_tol, 0.0));
   // A rotation generator: expm gives cos and sin (a case that needs scaling and squaring).
   const double a = 3.0;
-  const M2 rot = expm<2>(M2{{0, -a}, {a, 0}});
+  const M2 rot = kf::detail::expm(M2{{0, -a}, {a, 0}});
   CHECK(near(rot, M2{{std::cos(a), -std::sin(a)}, {std::sin(a), std::cos(a)}}, 1e-13, 0.0));
 }
 
@@ -323,19 +326,18 @@ TEST_CASE("the block-wise Van Loan equals the exponential of the whole augmented
     const linearization_point p = truth_point_at(t);
     const error_model::matrix F = model.F(p);
     const error_model::noise_matrix G = model.G(p);
-    const discrete_model<n> d =
-        discretize_van_loan<n, error_model::noise_size>(F, G, model.Qc(), block_dt);
+    const kf::discrete_model<n> d = kf::discretize_van_loan(F, G, model.Qc(), block_dt);
     kf::matrix<2 * n, 2 * n> M = kf::matrix<2 * n, 2 * n>::Zero();
     M.topLeftCorner<n, n>() = -F * block_dt;
     M.topRightCorner<n, n>() = G * model.Qc() * G.transpose() * block_dt;
     M.bottomRightCorner<n, n>() = F.transpose() * block_dt;
-    const kf::matrix<2 * n, 2 * n> Ex = expm<2 * n>(M);
+    const kf::matrix<2 * n, 2 * n> Ex = kf::detail::expm(M);
     const error_model::matrix Phi = Ex.bottomRightCorner<n, n>().transpose();
     const error_model::matrix Qd = Phi * Ex.topRightCorner<n, n>();
     CAPTURE(t);
     CHECK(near(d.Phi, Phi, 0.0, van_loan_tol));
     CHECK(near(d.Qd, Qd, 0.0, 1e3 * van_loan_tol));  // Qd: products of entries 1e-14..1
-    CHECK(near(d.Phi, expm<n>(F * block_dt), 0.0, van_loan_tol));
+    CHECK(near(d.Phi, kf::detail::expm(error_model::matrix(F * block_dt)), 0.0, van_loan_tol));
   }
 }
 
@@ -402,7 +404,7 @@ propagated_error propagate_small_error(error_model::variant variant, double t0, 
     const imu_sample m = perfect.measure(truth.sample());
     ref.step(m);
     per.step(m);
-    x = expm<error_model::size>(model.F(ref.state().point()) * dt_imu) * x;
+    x = kf::detail::expm(error_model::matrix(model.F(ref.state().point()) * dt_imu)) * x;
   }
   const nominal_state &a = per.state(), &b = ref.state();
   propagated_error out;
@@ -594,8 +596,9 @@ TEST_CASE("the same seed gives the same run bit for bit, another seed another ru
 }
 
 // ---------------------------------------------------------------------------------------------
-// The same system as one nonlinear model in kf's model form (kf_model.hpp): its f is the nominal
-// algorithm, its AD Jacobian the coupled F, and kf's four filters run it like the article's.
+// The same system as one nonlinear model in kf's model form (kf_model/ins_model.hpp): its f is the
+// nominal algorithm, its AD Jacobian the coupled F, and kf's four filters run it like the
+// article's.
 namespace {
 
 /// The total state of ins_model at a truth sample, with zero offsets and biases.
@@ -692,8 +695,8 @@ TEST_CASE("the AD Jacobian of f is the coupled F: the roll coupling appears by i
     const error_model::matrix Fl = 0.5 * (literal.F(p0) + literal.F(p1));
     const double tol = 2 * Omega_earth * p0.v.norm() * dt + std::abs(p0.K_dot) * g * dt * dt / 2 +
                        1e-6;  // + F's variation over the step
-    const error_model::matrix to_coupled = J - expm<error_model::size>(Fc * dt);
-    const error_model::matrix to_literal = J - expm<error_model::size>(Fl * dt);
+    const error_model::matrix to_coupled = J - kf::detail::expm(error_model::matrix(Fc * dt));
+    const error_model::matrix to_literal = J - kf::detail::expm(error_model::matrix(Fl * dt));
     // Where the two Fs differ: the column F[:, dtheta] times kᵀ (rows dpsi and dv, columns dK,
     // dpsi, dv_N, dv_E).
     const error_model::matrix coupling = (Fc - Fl) * dt;
@@ -812,11 +815,11 @@ TEST_CASE("GNSS velocity, position and height in sequence equal the article's 5-
 TEST_CASE("simulate_kf refuses the article filter's own options") {
   run_options o;
   o.F_variant = error_model::variant::literal;
-  CHECK_THROWS_AS(simulate_kf(filter_kind::ekf, o), std::invalid_argument);
+  CHECK_THROWS_AS(run_filter(filter_id::ekf, o), std::invalid_argument);
   o = run_options{};
   o.linearize_on = run_options::linearization::truth;
-  CHECK_THROWS_AS(simulate_kf(filter_kind::ukf, o), std::invalid_argument);
-  CHECK(std::string(to_string(filter_kind::sr_ukf)) == "sr-ukf");
+  CHECK_THROWS_AS(run_filter(filter_id::ukf, o), std::invalid_argument);
+  CHECK(std::string(name(filter_id::sr_ukf)) == "sr-ukf");
 }
 
 TEST_CASE("kf::ekf, ukf, sr_ekf and sr_ukf on ins_model agree with the article's filter on FAST") {
@@ -828,10 +831,10 @@ TEST_CASE("kf::ekf, ukf, sr_ekf and sr_ukf on ins_model agree with the article's
   const std::vector<epoch> article = cruise(fast_coupled());
   run_options o;
   o.t_end = kf_agreement_t_end;
-  for (const filter_kind kind :
-       {filter_kind::ekf, filter_kind::ukf, filter_kind::sr_ekf, filter_kind::sr_ukf}) {
-    const std::vector<epoch> c = cruise(simulate_kf(kind, o));
-    CAPTURE(to_string(kind));
+  for (const filter_id kind :
+       {filter_id::ekf, filter_id::ukf, filter_id::sr_ekf, filter_id::sr_ukf}) {
+    const std::vector<epoch> c = cruise(run_filter(kind, o));
+    CAPTURE(name(kind));
     REQUIRE(c.size() <= article.size());
     REQUIRE(c.size() > 100);
     double worst_trim = 0, worst_aoa = 0, worst_height = 0;

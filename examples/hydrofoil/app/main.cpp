@@ -1,0 +1,274 @@
+// SPDX-License-Identifier: MIT
+// kf-hydrofoil: runs the hydrofoil AHRS/INS of spec docs/spec/hydrofoil-ahrs.md with the
+// article's filter or kf's four, as one run, a Monte Carlo over seeds or the constant-speed sweep,
+// and writes summary.json (Part C), 1 Hz CSV time series and sweep.json into --out; with
+// --shard i/n one slice of the runs into shard.json, which `kf-hydrofoil merge` combines.
+// Exit codes: 0 done, 1 runtime failure, 2 bad command line or output folder, 130 interrupted.
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstddef>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <iostream>
+#include <optional>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "hydrofoil/app/budget_report.hpp"
+#include "hydrofoil/app/command_line.hpp"
+#include "hydrofoil/app/csv.hpp"
+#include "hydrofoil/app/output_dir.hpp"
+#include "hydrofoil/app/progress.hpp"
+#include "hydrofoil/app/report.hpp"
+#include "hydrofoil/runs/campaign.hpp"
+#include "hydrofoil/runs/monte_carlo.hpp"
+#include "hydrofoil/runs/shard.hpp"
+#include "hydrofoil/runs/usage_error.hpp"
+
+namespace {
+
+using namespace hydrofoil;
+using namespace hydrofoil::app;
+
+std::atomic<bool> stop_requested{false};
+static_assert(std::atomic<bool>::is_always_lock_free, "the signal handler needs a lock-free flag");
+
+extern "C" void on_signal(int) { stop_requested.store(true); }
+
+void write_json(const std::filesystem::path& path, const nlohmann::ordered_json& j) {
+  std::ofstream f(path);
+  f << j.dump(2) << '\n';
+  f.flush();
+  if (!f) throw std::runtime_error("cannot write " + path.string());
+}
+
+std::string describe(const app_options& o) {
+  std::string s = o.sweep ? "sweep CONST(U)" : name(o.trajectory);
+  if (!o.sweep) s += o.speed_log ? ", speed log" : ", no speed log";
+  s += ", " + name(o.F_variant) + " F, sigma_hm " + shortest(o.sigma_hm) + " m, reading " +
+       name(o.reading);
+  for (const gnss_outage& g : o.faults.outages) s += ", GNSS outage " + name(g);
+  for (const gnss_jump& j : o.faults.jumps) s += ", GNSS jump " + name(j);
+  if (o.gate_probability > 0) s += ", NIS gate " + shortest(o.gate_probability);
+  s += "; " + std::to_string(o.runs) + (o.runs == 1 ? " run" : " runs") + " (seed " +
+       std::to_string(o.seed);
+  if (o.runs > 1) s += "..." + std::to_string(o.seed + static_cast<std::uint64_t>(o.runs) - 1);
+  return s + ") per case";
+}
+
+void print_written(const output_dir& out, const std::vector<std::string>& written, double wall) {
+  std::cout << "wrote " << out.target().string() << "/{";
+  for (std::size_t i = 0; i < written.size(); ++i) std::cout << (i ? "," : "") << written[i];
+  std::cout << "} in " << fixed(wall, 0, 1) << " s\n";
+}
+
+/// Whether a GNSS fault or the gate is on (then the update counts are printed).
+bool faults_or_gate(const app_options& o) { return !o.faults.empty() || o.gate_probability > 0; }
+
+/// summary.json (Part C) of a complete Monte Carlo, without the final wall_time_s.
+nlohmann::ordered_json summary_json(const app_options& o, const std::string& command,
+                                    const std::vector<case_outcome>& results) {
+  nlohmann::ordered_json outages = nlohmann::ordered_json::array();
+  for (const gnss_outage& g : o.faults.outages)
+    outages.push_back({{"start_s", g.window.start}, {"duration_s", g.window.duration}});
+  nlohmann::ordered_json jumps = nlohmann::ordered_json::array();
+  for (const gnss_jump& j : o.faults.jumps)
+    jumps.push_back(
+        {{"start_s", j.window.start}, {"duration_s", j.window.duration}, {"north_m", j.north_m}});
+  nlohmann::ordered_json summary;
+  summary["app"] = "kf-hydrofoil";
+  summary["command"] = command;
+  summary["options"] = {{"scenario", o.sweep ? "sweep" : name(o.trajectory)},
+                        {"speed_log", o.speed_log},
+                        {"runs", o.runs},
+                        {"seed", o.seed},
+                        {"sweep", o.sweep},
+                        {"F", name(o.F_variant)},
+                        {"sigma_hm_m", o.sigma_hm},
+                        {"reading", name(o.reading)},
+                        {"threads", o.threads},
+                        {"gnss_outages", outages},
+                        {"gnss_jumps", jumps},
+                        {"gate_probability", o.gate_probability}};
+  summary["requirements"] = {{"trim_deg", required_trim_deg},
+                             {"height_m", required_height_m},
+                             {"aoa_deg", required_aoa_deg}};
+  nlohmann::ordered_json list = nlohmann::ordered_json::array();
+  for (const case_outcome& c : results) list.push_back(case_json(c, !o.sweep));
+  summary["results"] = list;
+  return summary;
+}
+
+/// Writes the files of a complete Monte Carlo (sweep.json or the time series, then
+/// summary.json), commits them and prints the result table. `write_ts(c, path)` writes the CSV
+/// of case c's first seed. The same for a single-machine run and a merge.
+void write_results(output_dir& out, const app_options& o, const std::string& command,
+                   const std::vector<case_outcome>& results,
+                   const std::function<void(std::size_t, const std::filesystem::path&)>& write_ts,
+                   std::chrono::steady_clock::time_point start, const std::string& heading) {
+  nlohmann::ordered_json summary = summary_json(o, command, results);
+  std::vector<std::string> written;
+  if (o.sweep) {
+    nlohmann::ordered_json sweep = nlohmann::ordered_json::array();
+    for (const case_outcome& c : results) sweep.push_back(sweep_json(c));
+    write_json(out.staged("sweep.json"), sweep);
+    written.push_back("sweep.json");
+  } else {
+    for (std::size_t c = 0; c < results.size(); ++c) {
+      const std::string file = timeseries_file(results[c].spec.filter);
+      write_ts(c, out.staged(file));
+      written.push_back(file);
+    }
+  }
+  std::optional<budget_result> budget;
+  if (o.budget) {
+    budget = error_budget_along_truth(first_run(o, o.trajectory, o.speed_log));
+    write_json(out.staged("budget.json"), budget_json(*budget));
+    written.push_back("budget.json");
+  }
+  summary["wall_time_s"] =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  write_json(out.staged("summary.json"), summary);  // last: its presence means a complete set
+  written.push_back("summary.json");
+  out.commit();
+
+  std::cout << heading << '\n';
+  if (o.sweep) {
+    print_sweep(std::cout, results);
+  } else {
+    print_cases(std::cout, results);
+    if (faults_or_gate(o)) print_updates(std::cout, results);
+  }
+  if (budget) print_budget(*budget);
+  print_written(out, written, summary["wall_time_s"].get<double>());
+}
+
+/// --shard i/n: runs this shard's jobs and writes the time series of the runs 0 among them and
+/// shard.json (last).
+int run_shard(const app_options& o, const std::vector<case_spec>& cases, const std::string& command,
+              std::chrono::steady_clock::time_point start) {
+  const shard_spec shard = *o.shard;
+  output_dir out(o.out);
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+
+  const std::vector<job> jobs = shard_jobs(cases, shard);
+  run_records records(cases);
+  {
+    progress_bar bar("kf-hydrofoil shard " + name(shard), static_cast<int>(jobs.size()));
+    records = run_jobs(
+        cases, jobs, o.threads, [&] { bar.tick(); }, stop_requested);
+  }
+
+  std::vector<std::string> written;
+  nlohmann::ordered_json timeseries = nlohmann::ordered_json::array();
+  if (!o.sweep) {
+    for (std::size_t c = 0; c < cases.size(); ++c) {
+      if (!records.first[c]) continue;
+      const std::string file = timeseries_file(cases[c].filter);
+      write_timeseries_csv(out.staged(file), *records.first[c]);
+      timeseries.push_back({{"case", c}, {"file", file}});
+      written.push_back(file);
+    }
+  }
+  std::vector<nlohmann::ordered_json> lines;
+  lines.reserve(jobs.size());
+  for (const job& jb : jobs)
+    lines.push_back(
+        shard_record(cases[jb.c], jb, records.summaries[jb.c][static_cast<std::size_t>(jb.i)]));
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  write_shard_file(out.staged(shard_file_name),
+                   shard_header(shard, canonical_args(o), o.threads, command,
+                                all_jobs(cases).size(), timeseries, wall),
+                   lines);
+  written.push_back(shard_file_name);
+  out.commit();
+
+  std::cout << "kf-hydrofoil: shard " << name(shard) << " of " << describe(o) << "\n"
+            << "ran " << jobs.size() << " of " << all_jobs(cases).size() << " runs; combine the "
+            << shard.count << " shard folders with kf-hydrofoil merge DIR... --out DIR\n";
+  print_written(out, written, wall);
+  return 0;
+}
+
+/// merge SHARD_DIR... --out DIR: the files of the single-machine run from the shards.
+int run_merge(const merge_options& m, const std::string& command,
+              std::chrono::steady_clock::time_point start) {
+  // Every check before anything is written.
+  merged_campaign merged = merge_shards(m.shards, campaign_from_args);
+  app_options o;
+  static_cast<campaign&>(o) = merged.options;
+  o.threads = merged.threads;
+  o.out = m.out;
+  output_dir out(m.out);
+  const std::vector<case_outcome> results = combine_cases(merged.cases, std::move(merged.records));
+  write_results(
+      out, o, command, results,
+      [&](std::size_t c, const std::filesystem::path& to) {
+        std::filesystem::copy_file(merged.timeseries[c], to,
+                                   std::filesystem::copy_options::overwrite_existing);
+      },
+      start,
+      "kf-hydrofoil: " + describe(o) + "; merged from " + std::to_string(merged.shards) +
+          (merged.shards == 1 ? " shard" : " shards"));
+  return 0;
+}
+
+int run(int argc, char** argv) {
+  const auto start = std::chrono::steady_clock::now();
+  std::optional<invocation> parsed = parse_command_line(argc, argv, std::cout);
+  if (!parsed) return 0;
+  std::string command;
+  for (int i = 0; i < argc; ++i) command += (i ? " " : "") + std::string(argv[i]);
+  if (const merge_options* m = std::get_if<merge_options>(&*parsed))
+    return run_merge(*m, command, start);
+
+  const app_options& o = std::get<app_options>(*parsed);
+  const std::vector<case_spec> cases = build_cases(o);
+  const std::size_t total = all_jobs(cases).size();
+  if (o.shard && static_cast<std::size_t>(o.shard->count) > total)
+    throw usage_error("--shard " + name(*o.shard) + ": this Monte Carlo has " +
+                      std::to_string(total) + (total == 1 ? " run" : " runs") + ", so at most " +
+                      std::to_string(total) + (total == 1 ? " shard" : " shards"));
+  if (o.shard) return run_shard(o, cases, command, start);
+
+  output_dir out(o.out);  // creates and probes the folder before the long computation
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+
+  std::vector<case_outcome> results;
+  {
+    progress_bar bar("kf-hydrofoil", static_cast<int>(total));
+    results = run_cases(
+        cases, o.threads, [&] { bar.tick(); }, stop_requested);
+  }
+  write_results(
+      out, o, command, results,
+      [&](std::size_t c, const std::filesystem::path& to) {
+        write_timeseries_csv(to, results[c].first);
+      },
+      start, "kf-hydrofoil: " + describe(o));
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const usage_error& e) {
+    std::cerr << "kf-hydrofoil: error: " << e.what() << " (see kf-hydrofoil --help)\n";
+    return 2;
+  } catch (const interrupted&) {
+    std::cerr << "kf-hydrofoil: interrupted; nothing written\n";
+    return 130;
+  } catch (const std::exception& e) {
+    std::cerr << "kf-hydrofoil: error: " << e.what() << '\n';
+    return 1;
+  }
+}
