@@ -318,8 +318,10 @@ TEST_CASE("expm and Van Loan are exact on a double integrator driven by white ac
   CHECK(near(rot, M2{{std::cos(a), -std::sin(a)}, {std::sin(a), std::cos(a)}}, 1e-13, 0.0));
 }
 
-TEST_CASE("the block-wise Van Loan equals the exponential of the whole augmented matrix") {
-  constexpr double van_loan_tol = 1e-13;  // two roundings of a 26×26 Taylor series, rel. to ‖·‖
+TEST_CASE(
+    "the error model's Phi and Qd by kf::discretize_van_loan are Van Loan's formula, and Phi is "
+    "the exponential of F dt") {
+  constexpr double van_loan_tol = 1e-13;  // two roundings of a 26×26 Padé exponential, rel. to ‖·‖
   constexpr int n = error_model::size;
   const error_model model;
   for (const double t : {200.0, 890.0}) {
