@@ -20,6 +20,7 @@
 #include "kf/detail/model_access.hpp"
 #include "kf/detail/sigma_square_root.hpp"
 #include "kf/detail/square_root.hpp"
+#include "kf/detail/unscented_transform.hpp"
 #include "kf/forward_pass.hpp"
 #include "kf/result.hpp"
 #include "kf/sigma_points.hpp"
@@ -48,15 +49,18 @@ struct smoother_weights {
 
 template <class Filter>
 struct smoother_weights<Filter, true> {
-  using weights_type = std::remove_cvref_t<decltype(std::declval<const Filter&>().weights())>;
+  using transform_type = unscented_transform<typename Filter::process_type,
+                                             typename filter_traits<Filter>::scheme_type>;
+  using weights_type = typename transform_type::weights_type;
   using scalar = scalar_of<typename Filter::state>;
   static constexpr int points = weights_type::count;
   using steps_type = sigma_square_root<weights_type::dimension, points, scalar>;
 
   explicit smoother_weights(const Filter& filter)
-      : w(filter.weights()), steps(make_steps(filter.weights())) {}
+      : ut(filter.scheme()), steps(make_steps(ut.weights())) {}
 
-  weights_type w;
+  /// The filter's unscented transform: its scheme, and the same weights.
+  transform_type ut;
   /// √Wcᵢ and the centre weight, for the square-root smoother's QR (square-root filters only:
   /// the conventional smoother never reads them, and its scheme's weights need not have roots).
   [[no_unique_address]] std::conditional_t<square_root_filter<Filter>, steps_type, absent> steps;
@@ -207,7 +211,8 @@ class backward_step {
                         estimate& out) const {
     using weights = smoother_weights<Filter>;
     constexpr int points = weights::points;
-    const auto& w = sigma_.w;
+    const auto& ut = sigma_.ut;
+    const auto& w = ut.weights();
     const state& x = filtered.x();
     covariance L;
     if constexpr (square_root) {
@@ -217,15 +222,12 @@ class backward_step {
       if (!factor) return status::not_positive_definite;
       L = *factor;
     }
-    const auto plus = [this](const state& a, const state& d) { return boxplus(model_, a, d); };
     const auto minus = [this](const state& a, const state& b) { return boxminus(model_, a, b); };
-    const matrix<N, points, scalar> chi = sigma_points(w, x, L, plus);
-    matrix<N, points, scalar> Y;
-    for (int i = 0; i < points; ++i) Y.col(i) = call_f(model_, state(chi.col(i)), t.u, t.dt);
-    const covariance Q = call_Q(model_, x, t.u, t.dt);
+    const auto [Y, Q, chi] = ut.propagate(model_, x, L, t.u, t.dt);
     if (!Y.allFinite() || !Q.allFinite()) return status::non_finite_model;
-    const state x_pred = weighted_mean(w.Wm, Y, plus, minus);
-    const matrix<N, points, scalar> dY = deviations(Y, x_pred, minus);
+    state x_pred;
+    matrix<N, points, scalar> dY;
+    ut.mean_and_deviations(model_, Y, x_pred, dY);
     const matrix<N, points, scalar> dX = deviations(chi, x, minus);
     // Pxx⁻ᵀ = Σ Wcᵢ (Yᵢ ⊟ x⁻)(χᵢ ⊟ x_k)ᵀ.
     const covariance Pxx_t = dY * w.Wc.asDiagonal() * dX.transpose();

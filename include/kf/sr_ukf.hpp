@@ -83,7 +83,8 @@ class sr_ukf : public detail::filter_shell<sr_ukf<Process, Scheme>> {
 
   template <class Propagated>
   status time_update(const Propagated& propagated, state& x, covariance& S) const {
-    const auto& [X, Q] = propagated;
+    const auto& X = propagated.X;
+    const auto& Q = propagated.Q;
     const auto sqrt_Q = detail::psd_square_root(Q);
     if (!sqrt_Q) return status::not_positive_definite;
     matrix<N, points, scalar> dX;

@@ -65,7 +65,8 @@ class ukf : public detail::filter_shell<ukf<Process, Scheme>> {
  private:
   template <class Propagated>
   status time_update(const Propagated& propagated, state& x, covariance& P) const {
-    const auto& [X, Q] = propagated;
+    const auto& X = propagated.X;
+    const auto& Q = propagated.Q;
     if (!detail::is_psd(Q)) return status::not_positive_definite;
     matrix<N, points, scalar> dX;
     this->ut_.mean_and_deviations(this->model_, X, x, dX);

@@ -25,11 +25,13 @@ bool finite(const sigma_observation<N, M, Points, Scalar>& o) {
   return finite(o.Z);
 }
 
-/// The images X = f(χ) of the sigma points over one step, and Q at the mean.
+/// The images X = f(χ) of the sigma points over one step, Q at the mean, and the points χ
+/// themselves (the unscented smoother's cross-covariance needs them).
 template <int N, int Points, class Scalar>
 struct sigma_propagation {
   matrix<N, Points, Scalar> X;
   matrix<N, N, Scalar> Q;
+  matrix<N, Points, Scalar> chi;
 };
 
 /// f returned finite values at every sigma point, and Q is finite.
@@ -59,8 +61,8 @@ class unscented_transform {
                                                  const matrix<N, N, scalar>& L,
                                                  const input_of<Process>& u, scalar dt) const {
     sigma_propagation<N, points, scalar> p;
-    const matrix<N, points, scalar> chi = sigma_points(w_, x, L, plus(model));
-    for (int i = 0; i < points; ++i) p.X.col(i) = call_f(model, state(chi.col(i)), u, dt);
+    p.chi = sigma_points(w_, x, L, plus(model));
+    for (int i = 0; i < points; ++i) p.X.col(i) = call_f(model, state(p.chi.col(i)), u, dt);
     p.Q = call_Q(model, x, u, dt);
     return p;
   }
