@@ -6,6 +6,7 @@ option(KF_BUILD_TESTS "Build kf's tests" ${PROJECT_IS_TOP_LEVEL})
 option(KF_BUILD_EXAMPLES "Build kf's examples (the hydrofoil app among them)" ${PROJECT_IS_TOP_LEVEL})
 option(KF_BUILD_BENCHMARKS "Build kf's benchmarks" ${PROJECT_IS_TOP_LEVEL})
 option(KF_INSTALL "Generate kf's install rules" ${PROJECT_IS_TOP_LEVEL})
+option(KF_BUILD_SOAK "Build the soak test (hours of hydrofoil cruise; needs the examples)" ON)
 option(KF_BUILD_FUZZERS "Build kf's libFuzzer targets (clang only; docs/fuzzing.md)" OFF)
 
 if(KF_BUILD_FUZZERS AND NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")

@@ -3,8 +3,9 @@
 find_package(doctest 2.4 REQUIRED)
 include(doctest)
 
-# doctest's main, compiled once for every test executable.
-add_library(kf_test_main OBJECT main.cpp)
+# doctest's main and the shared test systems (support/linear_models.cpp), compiled once for every
+# test executable.
+add_library(kf_test_main OBJECT main.cpp support/linear_models.cpp)
 target_link_libraries(kf_test_main PUBLIC kf::kf doctest::doctest kf_warnings)
 target_include_directories(kf_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 
@@ -31,11 +32,13 @@ if(TARGET filters_robustness_test)
 endif()
 
 # kf/consistency.hpp needs Boost.Math's headers; kf::kf itself does not depend on Boost, so only
-# the test of the analysis tools finds and links it.
-if(TARGET analysis_test)
-  find_package(Boost 1.74 REQUIRED)
-  target_link_libraries(analysis_test PRIVATE Boost::headers)
-endif()
+# the tests that use the analysis tools link it.
+find_package(Boost 1.74 REQUIRED)
+foreach(name analysis_test manifold_test)
+  if(TARGET ${name})
+    target_link_libraries(${name} PRIVATE Boost::headers)
+  endif()
+endforeach()
 
 # The hydrofoil model's tests need its headers (examples/hydrofoil), so they exist with the examples.
 if(TARGET kf_hydrofoil AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/hydrofoil_test.cpp)
@@ -45,8 +48,13 @@ endif()
 
 # The soak (docs/soak.md): hours of hydrofoil cruise per filter, in double and in float, labelled
 # `soak` (not `unit`). KF_SOAK_HOURS sets the length (scripts/soak runs 24 h); the default is 2 h
-# in optimised builds and 0.1 h in the others (ASan -O1 runs the filters ~15 times slower).
-if(TARGET kf_hydrofoil AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/soak_test.cpp)
+# in optimised builds and 0.1 h in the others (ASan -O1 runs the filters ~15 times slower). The
+# sanitizer preset does not build it (KF_BUILD_SOAK=OFF): a tenth of an hour said little about a
+# long run and cost CI two minutes. What it alone ran under the sanitizers was the hydrofoil's
+# float model; the filters in float stay sanitized in filters_consistency_test and unscented_test.
+if(KF_BUILD_SOAK
+   AND TARGET kf_hydrofoil
+   AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/soak_test.cpp)
   add_executable(soak_test soak_test.cpp)
   target_link_libraries(soak_test PRIVATE kf_test_main kf_hydrofoil)
   target_compile_definitions(

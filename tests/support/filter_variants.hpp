@@ -50,13 +50,11 @@ void check_equals_exact_kalman_filter(std::uint64_t seed) {
 
   kf::random_generator rng(seed + 1);
   kf::vector<N> truth = sys.x0;
-  const Eigen::LLT<kf::matrix<N, N>> sqrt_Q(sys.process.Qd);
-  const Eigen::LLT<kf::matrix<M, M>> sqrt_R(sys.measurement.Rm);
   double worst = 0;
   for (int k = 0; k < 100; ++k) {
-    truth = sys.process.A * truth + sqrt_Q.matrixL() * kf::testing::random_matrix<N, 1>(rng);
+    truth = sys.process.A * truth + sys.sqrt_Qd * kf::testing::random_matrix<N, 1>(rng);
     const kf::vector<M> z =
-        sys.measurement.Hm * truth + sqrt_R.matrixL() * kf::testing::random_matrix<M, 1>(rng);
+        sys.measurement.Hm * truth + sys.sqrt_Rm * kf::testing::random_matrix<M, 1>(rng);
     REQUIRE(filter.predict(1.0));
     exact.predict(sys.process);
     CHECK(near(filter.x(), exact.x, 0, exact_kf_rel_tol));

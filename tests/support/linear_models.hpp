@@ -43,28 +43,18 @@ matrix<Rows, Cols> random_matrix(random_generator& rng) {
 }
 
 /// A random stable system: A with spectral norm 0.95 (so the covariance stays bounded over the
-/// run), Q and R well-conditioned SPD, H dense.
+/// run), Q and R well-conditioned SPD, H dense; with the lower Cholesky factors of Q and R that
+/// simulate its noise.
 template <int N, int M>
 struct random_linear_system {
   linear_process<N> process;
   linear_measurement<N, M> measurement;
   vector<N> x0;
   matrix<N, N> P0;
+  matrix<N, N> sqrt_Qd;  ///< lower, Qd = sqrt_Qd sqrt_Qdᵀ
+  matrix<M, M> sqrt_Rm;  ///< lower, Rm = sqrt_Rm sqrt_Rmᵀ
 
-  explicit random_linear_system(std::uint64_t seed) {
-    random_generator rng(seed);
-    const matrix<N, N> G = random_matrix<N, N>(rng);
-    const double norm = Eigen::JacobiSVD<Eigen::MatrixXd>(G).singularValues()(0);
-    process.A = 0.95 / norm * G;
-    const matrix<N, N> B = random_matrix<N, N>(rng);
-    process.Qd = 0.1 * B * B.transpose() / N + 0.01 * matrix<N, N>::Identity();
-    measurement.Hm = random_matrix<M, N>(rng);
-    const matrix<M, M> C = random_matrix<M, M>(rng);
-    measurement.Rm = 0.5 * C * C.transpose() / M + 0.1 * matrix<M, M>::Identity();
-    x0 = random_matrix<N, 1>(rng);
-    const matrix<N, N> D = random_matrix<N, N>(rng);
-    P0 = D * D.transpose() / N + matrix<N, N>::Identity();
-  }
+  explicit random_linear_system(std::uint64_t seed);
 };
 
 /// The exact Kalman filter: x⁻ = A x, P⁻ = A P Aᵀ + Q; K = P⁻Hᵀ(H P⁻ Hᵀ + R)⁻¹,
@@ -75,17 +65,54 @@ struct exact_kalman_filter {
   vector<N> x;
   matrix<N, N> P;
 
-  void predict(const linear_process<N>& p) {
-    x = p.A * x;
-    P = p.A * P * p.A.transpose() + p.Qd;
-  }
-  void update(const linear_measurement<N, M>& m, const vector<M>& z) {
-    const matrix<M, M> S = m.Hm * P * m.Hm.transpose() + m.Rm;
-    const matrix<N, M> K = P * m.Hm.transpose() * S.inverse();
-    x = x + K * (z - m.Hm * x);
-    P = (matrix<N, N>::Identity() - K * m.Hm) * P;
-    P = (0.5 * (P + P.transpose())).eval();
-  }
+  void predict(const linear_process<N>& p);
+  void update(const linear_measurement<N, M>& m, const vector<M>& z);
 };
+
+// The members are defined out of the classes, so that `extern template` below keeps every test
+// file from compiling them again: Eigen's SVD, LU and Cholesky are among the slowest templates a
+// compiler meets, and the sizes the tests share are compiled once, in support/linear_models.cpp.
+
+/// The largest singular value of a square matrix (compiled once, in support/linear_models.cpp).
+double spectral_norm(const Eigen::MatrixXd& G);
+
+template <int N, int M>
+random_linear_system<N, M>::random_linear_system(std::uint64_t seed) {
+  random_generator rng(seed);
+  const matrix<N, N> G = random_matrix<N, N>(rng);
+  process.A = 0.95 / spectral_norm(G) * G;
+  const matrix<N, N> B = random_matrix<N, N>(rng);
+  process.Qd = 0.1 * B * B.transpose() / N + 0.01 * matrix<N, N>::Identity();
+  measurement.Hm = random_matrix<M, N>(rng);
+  const matrix<M, M> C = random_matrix<M, M>(rng);
+  measurement.Rm = 0.5 * C * C.transpose() / M + 0.1 * matrix<M, M>::Identity();
+  x0 = random_matrix<N, 1>(rng);
+  const matrix<N, N> D = random_matrix<N, N>(rng);
+  P0 = D * D.transpose() / N + matrix<N, N>::Identity();
+  sqrt_Qd = process.Qd.llt().matrixL();
+  sqrt_Rm = measurement.Rm.llt().matrixL();
+}
+
+template <int N, int M>
+void exact_kalman_filter<N, M>::predict(const linear_process<N>& p) {
+  x = p.A * x;
+  P = p.A * P * p.A.transpose() + p.Qd;
+}
+
+template <int N, int M>
+void exact_kalman_filter<N, M>::update(const linear_measurement<N, M>& m, const vector<M>& z) {
+  const matrix<M, M> S = m.Hm * P * m.Hm.transpose() + m.Rm;
+  const matrix<N, M> K = P * m.Hm.transpose() * S.inverse();
+  x = x + K * (z - m.Hm * x);
+  P = (matrix<N, N>::Identity() - K * m.Hm) * P;
+  P = (0.5 * (P + P.transpose())).eval();
+}
+
+#define KF_TESTING_LINEAR_SIZES(X) X(1, 1) X(2, 1) X(4, 2) X(6, 3) X(13, 5)
+#define KF_TESTING_EXTERN(N, M)                      \
+  extern template struct random_linear_system<N, M>; \
+  extern template struct exact_kalman_filter<N, M>;
+KF_TESTING_LINEAR_SIZES(KF_TESTING_EXTERN)
+#undef KF_TESTING_EXTERN
 
 }  // namespace kf::testing
