@@ -14,6 +14,9 @@ foreach(source ${bench_sources})
   if(name MATCHES "^(hydrofoil|scenario)_bench$")
     target_link_libraries(${name} PRIVATE kf_hydrofoil_runs)  # scenario_bench: run_filter
   endif()
+  if(name STREQUAL "manifold_bench")  # the quaternion AHRS of the tests
+    target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  endif()
   if(KF_BUILD_TESTS)
     add_test(NAME benchmark_smoke.${name}
              COMMAND ${name} --benchmark_min_time=0.0001 --benchmark_filter=.)

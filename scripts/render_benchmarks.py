@@ -383,6 +383,26 @@ def render(results, doc, images):
         w(f"| {name} | " + " | ".join(fmt_time(cpu(m, v, key)) for v in VARIANTS) + " |")
     w("")
 
+    # --- a manifold model
+    w("## A state on a manifold: the quaternion AHRS")
+    w("")
+    w("`ahrs_*/<filter>` (`benchmarks/manifold_bench.cpp`): attitude and gyro bias stored in 7")
+    w("numbers with a 6-dimensional error (`tests/support/quaternion_ahrs.hpp`). The EKFs")
+    w("differentiate f(x ⊞ δ) ⊟ f(x) with 6-derivative duals; the UKFs draw 13 sigma points in the")
+    w("tangent and iterate their mean on the manifold. The duty cycle is one 10 Hz fix: 10 predicts")
+    w("and the accelerometer and magnetometer updates.")
+    w("")
+    w("| filter | " + " | ".join(f"{v} predict | {v} update | {v} duty cycle" for v in VARIANTS)
+      + " |")
+    w("|---|" + "---:|---:|---:|" * len(VARIANTS))
+    for f in ("kf_ekf", "kf_sr_ekf", "kf_ukf", "kf_sr_ukf"):
+        cells = []
+        for v in VARIANTS:
+            cells += [fmt_time(cpu(m, v, f"ahrs_{kind}/{f}"))
+                      for kind in ("predict", "update", "duty_cycle")]
+        w(f"| `{f}` | " + " | ".join(cells) + " |")
+    w("")
+
     # --- scenario
     w("## The whole FAST scenario and the Monte Carlo")
     w("")

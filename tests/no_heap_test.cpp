@@ -10,6 +10,7 @@
 
 #include "support/eigen_doctest.hpp"
 #include "support/linear_models.hpp"
+#include "support/quaternion_ahrs.hpp"
 
 using kf::testing::heap_guard;
 using kf::testing::operator_new_calls;
@@ -97,6 +98,35 @@ TEST_CASE_TEMPLATE("predict and update of a 13-state filter never touch the heap
     }
     CHECK(allocations == 0);
   }
+}
+
+TEST_CASE_TEMPLATE(
+    "predict and update of a manifold model (the quaternion AHRS: 7 stored, 6 in the tangent) "
+    "never touch the heap",
+    Variant, ekf_variant, ukf_variant, sr_ekf_variant, sr_ukf_variant) {
+  using kf::testing::accelerometer;
+  using kf::testing::magnetometer;
+  kf::vector<7> x0;
+  x0 << 1, 0, 0, 0, 0, 0, 0;
+  kf::matrix<6, 6> P0 = 0.01 * kf::matrix<6, 6>::Identity();
+  typename Variant::template filter<kf::testing::quaternion_ahrs> filter{
+      kf::testing::quaternion_ahrs{}, x0, P0};
+  const kf::vector<3> gyro{0.1, -0.2, 0.3};
+  const kf::vector<3> down = accelerometer.h(x0), field = magnetometer.h(x0);
+  long allocations = 0;
+  int steps = 0;
+  {
+    const heap_guard guard;
+    for (; steps < 100; ++steps) {
+      const bool predicted = static_cast<bool>(filter.predict(gyro, 0.01));
+      const bool updated = static_cast<bool>(filter.update(accelerometer, down)) &&
+                           static_cast<bool>(filter.update(magnetometer, field));
+      if (!predicted || !updated) break;
+    }
+    allocations = guard.allocations();
+  }
+  CHECK(steps == 100);  // every step accepted, so all of predict and update ran
+  CHECK(allocations == 0);
 }
 
 TEST_CASE("the allocation counters see an allocation when there is one") {

@@ -274,6 +274,19 @@ struct constant_velocity_3d {
   }
 };
 
+/// constant_velocity_3d's process as a product of two vector pieces, position and velocity
+/// (kf::manifold): linear, so the smoothers must still give the batch solution, through the
+/// manifold code paths (a declared tangent, F by automatic differentiation of f(x ⊞ δ) ⊟ f(x),
+/// the sigma points' iterated mean).
+struct cv_on_a_product : kf::manifold<kf::euclidean<3>, kf::euclidean<3>> {
+  kf::matrix<6, 6> A, Qd;
+  template <class T>
+  kf::vector<6, T> f(const kf::vector<6, T>& x, double) const {
+    return A.cast<T>() * x;
+  }
+  kf::matrix<6, 6> Q(const state&, double) const { return Qd; }
+};
+
 // ---------------------------------------------------------------------------------------------
 // The pendulum, simulated.
 
@@ -354,6 +367,16 @@ TEST_CASE_TEMPLATE(
     using filter_type = typename Variant::template filter<linear_process<6>>;
     check_equals_batch(
         record(filter_type{cv.process, cv.problem.m0, cv.problem.P0}, cv.sensor, cv.problem, cv.dt),
+        cv.problem);
+  }
+  SUBCASE("the same 6 states as a product of two vector pieces (a manifold model)") {
+    const constant_velocity_3d cv;
+    cv_on_a_product model;
+    model.A = cv.process.A;
+    model.Qd = cv.process.Qd;
+    using filter_type = typename Variant::template filter<cv_on_a_product>;
+    check_equals_batch(
+        record(filter_type{model, cv.problem.m0, cv.problem.P0}, cv.sensor, cv.problem, cv.dt),
         cv.problem);
   }
   if constexpr (kf::unscented_filter<typename Variant::template filter<linear_process<6>>>) {

@@ -53,6 +53,16 @@ concept declares_input = requires {
   typename M::input;
 };
 
+/// The model declares `using tangent = kf::vector<K>`: the space its errors live in, when the
+/// state is stored in more numbers than it has degrees of freedom (a unit quaternion: storage 4,
+/// tangent 3). Then P, Q, F and the gain are K × K (H is M × K), `boxplus(x, δ)` takes δ of size
+/// K and `boxminus(a, b)` returns one (docs/writing-a-model.md, "States on manifolds").
+template <class M>
+concept declares_tangent = requires {
+  typename M::tangent;
+}
+&&fixed_vector<typename M::tangent>;
+
 template <class M>
 using state_of = typename M::state;
 template <class M>
@@ -61,6 +71,24 @@ template <class M>
 inline constexpr int state_dim = dim<typename M::state>;
 template <class M>
 inline constexpr int measurement_dim = dim<typename M::measurement>;
+
+namespace detail {
+template <class M>
+struct tangent_of_impl {
+  using type = typename M::state;
+};
+template <declares_tangent M>
+struct tangent_of_impl<M> {
+  using type = typename M::tangent;
+};
+}  // namespace detail
+
+/// The error space of a model: its `tangent`, or its state when it declares none.
+template <class M>
+using tangent_of = typename detail::tangent_of_impl<M>::type;
+/// K, the dimension of the error space (of P): the tangent's size, or N.
+template <class M>
+inline constexpr int tangent_dim = dim<tangent_of<M>>;
 
 namespace detail {
 template <class M>
@@ -99,15 +127,17 @@ concept has_transition =
                                             scalar_of<state_of<M>>>;
 
 /// `kf::matrix<N, N> F(const state& x, double dt) const` (or `F(x, u, dt)`): the analytic Jacobian.
+/// On a manifold (a declared tangent) it is K × K, the Jacobian of the error:
+/// ∂[f(x ⊞ δ) ⊟ f(x)]/∂δ at δ = 0.
 template <class M>
 concept has_transition_jacobian = declares_state<M> &&
     ((!declares_input<M> &&
       requires(const M& m, const state_of<M>& x, scalar_of<state_of<M>> dt) {
-        { m.F(x, dt) } -> fixed_shape_of<state_dim<M>, state_dim<M>, scalar_of<state_of<M>>>;
+        { m.F(x, dt) } -> fixed_shape_of<tangent_dim<M>, tangent_dim<M>, scalar_of<state_of<M>>>;
       }) ||
      (declares_input<M> &&
       requires(const M& m, const state_of<M>& x, const input_of<M>& u, scalar_of<state_of<M>> dt) {
-        { m.F(x, u, dt) } -> fixed_shape_of<state_dim<M>, state_dim<M>, scalar_of<state_of<M>>>;
+        { m.F(x, u, dt) } -> fixed_shape_of<tangent_dim<M>, tangent_dim<M>, scalar_of<state_of<M>>>;
       }));
 
 /// `kf::transition<N> linearize(const state& x, double dt) const` (or `linearize(x, u, dt)`):
@@ -117,43 +147,65 @@ template <class M>
 concept has_joint_linearization = declares_state<M> &&
     ((!declares_input<M> &&
       requires(const M& m, const state_of<M>& x, scalar_of<state_of<M>> dt) {
-        { m.linearize(x, dt) } -> std::same_as<transition<state_dim<M>, scalar_of<state_of<M>>>>;
+        {
+          m.linearize(x, dt)
+          } -> std::same_as<transition<state_dim<M>, scalar_of<state_of<M>>, tangent_dim<M>>>;
       }) ||
      (declares_input<M> &&
       requires(const M& m, const state_of<M>& x, const input_of<M>& u, scalar_of<state_of<M>> dt) {
-        { m.linearize(x, u, dt) } -> std::same_as<transition<state_dim<M>, scalar_of<state_of<M>>>>;
+        {
+          m.linearize(x, u, dt)
+          } -> std::same_as<transition<state_dim<M>, scalar_of<state_of<M>>, tangent_dim<M>>>;
       }));
+
+/// The dual number that carries one derivative per tangent direction.
+template <class M>
+using tangent_dual = dual<scalar_of<state_of<M>>, tangent_dim<M>>;
+
+/// On a manifold, ⊞ and ⊟ are templates over the scalar too, so that automatic differentiation
+/// can form F = ∂[f(x ⊞ δ) ⊟ f(x)]/∂δ and H = ∂h(x ⊞ δ)/∂δ with δ of size K:
+/// `template <class T> kf::vector<N, T> boxplus(const kf::vector<N, T>&, const kf::vector<K, T>&)`
+/// and `template <class T> kf::vector<K, T> boxminus(const kf::vector<N, T>&, const
+/// kf::vector<N, T>&)`.
+template <class M>
+concept has_differentiable_manifold_operations = declares_tangent<M> && declares_state<M> &&
+    requires(const M& m, const vector<state_dim<M>, tangent_dual<M>>& x,
+             const vector<tangent_dim<M>, tangent_dual<M>>& d) {
+  { m.boxplus(x, d) } -> fixed_shape_of<state_dim<M>, 1, tangent_dual<M>>;
+  { m.boxminus(x, x) } -> fixed_shape_of<tangent_dim<M>, 1, tangent_dual<M>>;
+};
 
 /// The process model's `f` is a template over the scalar, so its Jacobian comes by forward-mode
 /// automatic differentiation: `template <class T> kf::vector<N, T> f(const kf::vector<N, T>&,
-/// double)`.
+/// double)`. On a manifold the duals carry K derivatives and ⊞, ⊟ must be templates as well.
 template <class M>
 concept has_differentiable_transition = declares_state<M> &&
-    detail::f_callable<M, vector<state_dim<M>, dual<scalar_of<state_of<M>>, state_dim<M>>>,
-                       scalar_of<state_of<M>>, state_dim<M>,
-                       dual<scalar_of<state_of<M>>, state_dim<M>>>;
+    detail::f_callable<M, vector<state_dim<M>, tangent_dual<M>>, scalar_of<state_of<M>>,
+                       state_dim<M>, tangent_dual<M>> &&
+    (!declares_tangent<M> || has_differentiable_manifold_operations<M>);
 
 /// `kf::matrix<N, N> Q(const state& x, double dt) const` (or `Q(x, u, dt)`): the discrete process
-/// noise covariance added over dt.
+/// noise covariance added over dt (K × K on a manifold: the noise of the error).
 template <class M>
 concept has_process_noise = declares_state<M> &&
     ((!declares_input<M> &&
       requires(const M& m, const state_of<M>& x, scalar_of<state_of<M>> dt) {
-        { m.Q(x, dt) } -> fixed_shape_of<state_dim<M>, state_dim<M>, scalar_of<state_of<M>>>;
+        { m.Q(x, dt) } -> fixed_shape_of<tangent_dim<M>, tangent_dim<M>, scalar_of<state_of<M>>>;
       }) ||
      (declares_input<M> &&
       requires(const M& m, const state_of<M>& x, const input_of<M>& u, scalar_of<state_of<M>> dt) {
-        { m.Q(x, u, dt) } -> fixed_shape_of<state_dim<M>, state_dim<M>, scalar_of<state_of<M>>>;
+        { m.Q(x, u, dt) } -> fixed_shape_of<tangent_dim<M>, tangent_dim<M>, scalar_of<state_of<M>>>;
       }));
 
-/// `state boxplus(const state& x, const kf::vector<N>& dx) const` and
-/// `kf::vector<N> boxminus(const state& a, const state& b) const`: x ⊞ dx and a ⊟ b for states
-/// that are not plain vectors (angles that wrap). Without them ⊞ is + and ⊟ is −.
+/// `state boxplus(const state& x, const tangent& dx) const` and
+/// `tangent boxminus(const state& a, const state& b) const`: x ⊞ dx and a ⊟ b for states that are
+/// not plain vectors (angles that wrap, attitudes). The tangent is the state itself unless the
+/// model declares one. Without them ⊞ is + and ⊟ is −.
 template <class M>
 concept has_manifold_operations = declares_state<M> &&
-    requires(const M& m, const state_of<M>& x, const state_of<M>& dx) {
+    requires(const M& m, const state_of<M>& x, const tangent_of<M>& dx) {
   { m.boxplus(x, dx) } -> fixed_shape_of<state_dim<M>, 1, scalar_of<state_of<M>>>;
-  { m.boxminus(x, x) } -> fixed_shape_of<state_dim<M>, 1, scalar_of<state_of<M>>>;
+  { m.boxminus(x, x) } -> fixed_shape_of<tangent_dim<M>, 1, scalar_of<state_of<M>>>;
 };
 
 /// Everything a UKF needs of a process model.
@@ -175,19 +227,21 @@ concept has_observation = declares_state<M> && declares_measurement<M> &&
   { m.h(x) } -> fixed_shape_of<measurement_dim<M>, 1, scalar_of<state_of<M>>>;
 };
 
-/// `kf::matrix<M, N> H(const state& x) const`: the analytic Jacobian of h.
-template <class M>
+/// `kf::matrix<M, N> H(const state& x) const`: the analytic Jacobian of h. K is the dimension of
+/// the filter's error space (its process model's tangent): on a manifold H is M × K,
+/// ∂h(x ⊞ δ)/∂δ at δ = 0.
+template <class M, int K = state_dim<M>>
 concept has_observation_jacobian = declares_state<M> && declares_measurement<M> &&
     requires(const M& m, const state_of<M>& x) {
-  { m.H(x) } -> fixed_shape_of<measurement_dim<M>, state_dim<M>, scalar_of<state_of<M>>>;
+  { m.H(x) } -> fixed_shape_of<measurement_dim<M>, K, scalar_of<state_of<M>>>;
 };
 
-/// h is a template over the scalar, so H comes by automatic differentiation.
-template <class M>
+/// h is a template over the scalar, so H comes by automatic differentiation (with duals of K
+/// derivatives, K the filter's error dimension).
+template <class M, int K = state_dim<M>>
 concept has_differentiable_observation = declares_state<M> && declares_measurement<M> &&
-    requires(const M& m,
-             const vector<state_dim<M>, dual<scalar_of<state_of<M>>, state_dim<M>>>& x) {
-  { m.h(x) } -> fixed_shape_of<measurement_dim<M>, 1, dual<scalar_of<state_of<M>>, state_dim<M>>>;
+    requires(const M& m, const vector<state_dim<M>, dual<scalar_of<state_of<M>>, K>>& x) {
+  { m.h(x) } -> fixed_shape_of<measurement_dim<M>, 1, dual<scalar_of<state_of<M>>, K>>;
 };
 
 /// `kf::matrix<M, M> R(const state& x) const`: the measurement noise covariance.
@@ -208,10 +262,10 @@ concept has_residual = declares_measurement<M> && requires(const M& m, const mea
 template <class M>
 concept measurement_model = has_observation<M> && has_measurement_noise<M>;
 
-/// Everything an EKF needs of a measurement model: also a Jacobian, analytic or by AD.
-template <class M>
+/// Everything an EKF needs of a measurement model: also a Jacobian, analytic or by AD (M × K).
+template <class M, int K = state_dim<M>>
 concept linearizable_measurement_model = measurement_model<M> &&
-    (has_observation_jacobian<M> || has_differentiable_observation<M>);
+    (has_observation_jacobian<M, K> || has_differentiable_observation<M, K>);
 
 // ---------------------------------------------------------------------------------------------
 // Filters.

@@ -18,8 +18,10 @@
 #include <string>
 #include <vector>
 
+#include "kf/concepts.hpp"
 #include "kf/detail/checks.hpp"
 #include "kf/detail/cholesky.hpp"
+#include "kf/detail/model_access.hpp"
 #include "kf/types.hpp"
 
 namespace kf {
@@ -75,6 +77,21 @@ typename DE::Scalar nees(const Eigen::MatrixBase<DE>& error, const Eigen::Matrix
   using scalar = typename DE::Scalar;
   return detail::normalized_square<n, scalar>(error, P, "kf::nees", "estimation error",
                                               "the covariance P");
+}
+
+/// The estimation error of a filter against a known truth, in the filter's error space:
+/// truth ⊟ x̂ with the process model's ⊟ (truth − x̂ for a vector state; a 3-vector rotation for
+/// a unit quaternion, and the wrapped difference for an angle).
+template <filter_like Filter>
+auto estimation_error(const Filter& filter, const typename Filter::state& truth) {
+  return detail::boxminus(filter.model(), truth, filter.x());
+}
+
+/// The NEES of a filter's current estimate against a known truth: nees(truth ⊟ x̂, P), with the
+/// model's ⊟, so that it is right on a manifold too (P is then K × K, K the tangent's size).
+template <filter_like Filter>
+auto nees(const Filter& filter, const typename Filter::state& truth) {
+  return nees(estimation_error(filter, truth), filter.P());
 }
 
 /// The normalised innovation squared ν = yᵀ S⁻¹ y of an innovation y and its covariance S (an

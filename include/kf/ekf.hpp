@@ -36,7 +36,8 @@ class ekf : public detail::filter_shell<ekf<Process>> {
 
  public:
   using shell::N;
-  using typename shell::state, typename shell::covariance, typename shell::scalar;
+  using typename shell::state, typename shell::tangent, typename shell::covariance,
+      typename shell::scalar;
   friend shell;  // it calls the mathematics below
 
   /// Starts from x0 and P0. Throws std::invalid_argument if x0 is not finite, P0 is not
@@ -45,7 +46,7 @@ class ekf : public detail::filter_shell<ekf<Process>> {
       : shell(std::move(model), x0, P0, options) {}
 
  private:
-  status time_update(const transition<N, scalar>& step, state& x, covariance& P) const {
+  status time_update(const typename shell::linearized_step& step, state& x, covariance& P) const {
     if (!detail::is_psd(step.Q)) return status::not_positive_definite;
     x = step.x;
     P = detail::sandwich(step.F, this->P()) + step.Q;
@@ -59,7 +60,7 @@ class ekf : public detail::filter_shell<ekf<Process>> {
   template <class Measurement, class Observed, int M>
   status correct(const Measurement&, const Observed& observed, const vector<M, scalar>&,
                  const matrix<M, M, scalar>& R, const matrix<M, M, scalar>&,
-                 update_result<M, scalar>& result, state& dx, covariance& P) const {
+                 update_result<M, scalar>& result, tangent& dx, covariance& P) const {
     const auto& H = observed.H;
     const covariance& P_prior = this->P();
     const matrix<N, M, scalar> PHt = detail::product(P_prior, matrix<N, M, scalar>(H.transpose()));

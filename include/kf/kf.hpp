@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
 // kf: header-only Kalman filters on Eigen. This umbrella header brings in everything public:
 // the four filters (ekf, ukf, sr_ekf, sr_ukf), the covariance-health guard, their smoothers
-// (RTS, unscented RTS, fixed-lag), the model concepts, automatic and numeric Jacobians, noise
+// (RTS, unscented RTS, fixed-lag), the model concepts, states on manifolds (kf/manifold.hpp's
+// pieces, kf/so3.hpp's rotations), automatic and numeric Jacobians, noise
 // discretisation, the chi-square helpers, the Monte Carlo runner, observability and the error
 // budget. See docs/ for how to use them. Not kf/consistency.hpp, which needs Boost.Math
 // (docs/analysis.md): include it yourself.
@@ -17,6 +18,7 @@
 #include "kf/error_budget.hpp"
 #include "kf/fixed_lag_smoother.hpp"
 #include "kf/forward_pass.hpp"
+#include "kf/manifold.hpp"
 #include "kf/monte_carlo.hpp"
 #include "kf/numeric_jacobian.hpp"
 #include "kf/observability.hpp"
@@ -25,6 +27,7 @@
 #include "kf/result.hpp"
 #include "kf/rts_smoother.hpp"
 #include "kf/sigma_points.hpp"
+#include "kf/so3.hpp"
 #include "kf/sr_ekf.hpp"
 #include "kf/sr_ukf.hpp"
 #include "kf/types.hpp"

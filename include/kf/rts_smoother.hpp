@@ -96,9 +96,10 @@ class backward_step {
   using estimate = gaussian_estimate<Filter>;
   using process = typename Filter::process_type;
   using state = typename Filter::state;
+  using tangent = safe_tangent<process>;  ///< the error space (the state, unless on a manifold)
   using scalar = scalar_of<state>;
   using covariance = typename Filter::covariance;
-  static constexpr int N = dim<state>;
+  static constexpr int N = covariance::RowsAtCompileTime;  ///< the error dimension
   static constexpr bool square_root = square_root_filter<Filter>;
   static constexpr bool unscented = unscented_filter<Filter>;
 
@@ -149,7 +150,7 @@ class backward_step {
 
   state smoothed_mean(const state& x, const covariance& C, const state& next_x,
                       const state& x_pred) const {
-    return boxplus(model_, x, state(C * boxminus(model_, next_x, x_pred)));
+    return boxplus(model_, x, tangent(C * boxminus(model_, next_x, x_pred)));
   }
 
   static status finish_conventional(const state& xs, covariance Ps, estimate& out) {
@@ -237,7 +238,7 @@ class backward_step {
       const auto& steps = sigma_.steps;
       covariance S_pred = steps.triangularize(dY, *sqrt_Q);
       if (!(S_pred.diagonal().array() > scalar(0)).all()) return status::not_positive_definite;
-      if (const status s = steps.center_update(S_pred, state(dY.col(0))); s != status::accepted)
+      if (const status s = steps.center_update(S_pred, tangent(dY.col(0))); s != status::accepted)
         return s;
       if (!S_pred.allFinite() || !x_pred.allFinite()) return status::non_finite_model;
       if (!usable_factor(S_pred)) return status::not_positive_definite;
@@ -249,7 +250,7 @@ class backward_step {
       B.template rightCols<N>() = C * next.stored();
       covariance Ss = steps.triangularize(E, B);
       if (!(Ss.diagonal().array() > scalar(0)).all()) return status::not_positive_definite;
-      if (const status s = steps.center_update(Ss, state(E.col(0))); s != status::accepted)
+      if (const status s = steps.center_update(Ss, tangent(E.col(0))); s != status::accepted)
         return s;
       return finish_square_root(xs, Ss, out);
     } else {

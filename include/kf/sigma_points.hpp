@@ -8,6 +8,7 @@
 #include <cmath>
 #include <concepts>
 #include <cstdio>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -164,16 +165,17 @@ concept sigma_point_scheme_for = requires(const Scheme& s) {
 template <class Scheme>
 concept sigma_point_scheme = sigma_point_scheme_for<Scheme, 1>;
 
-/// The sigma points of a scheme around x for P = L Lᵀ, as the columns of an N × Count matrix:
+/// The sigma points of a scheme around x for P = L Lᵀ, as the columns of an S × Count matrix:
 /// [x,] x ⊞ γ L₀ … x ⊞ γ L_{N−1}, x ⊞ −γ L₀ … x ⊞ −γ L_{N−1} (van der Merwe & Wan 2001,
 /// the sigma-point step of the SR-UKF). `plus(x, dx)` is the state's ⊞; the centre point is x
-/// itself.
-template <int N, int Count, class Scalar, class Plus>
-matrix<N, Count, Scalar> sigma_points(const sigma_weights<N, Count, Scalar>& w,
-                                      const vector<N, Scalar>& x, const matrix<N, N, Scalar>& L,
+/// itself. N is the dimension of the error space (of L); x is stored in S numbers, S = N for a
+/// vector state and more on a manifold (a unit quaternion: S = 4, N = 3).
+template <int N, int Count, class Scalar, int S, class Plus>
+matrix<S, Count, Scalar> sigma_points(const sigma_weights<N, Count, Scalar>& w,
+                                      const vector<S, Scalar>& x, const matrix<N, N, Scalar>& L,
                                       Plus&& plus) {
   constexpr int offset = sigma_weights<N, Count, Scalar>::has_center ? 1 : 0;
-  matrix<N, Count, Scalar> chi;
+  matrix<S, Count, Scalar> chi;
   if constexpr (offset == 1) chi.col(0) = x;
   for (int i = 0; i < N; ++i) {
     const vector<N, Scalar> d = w.gamma * L.col(i);
@@ -208,12 +210,47 @@ vector<R, Scalar> weighted_mean(const vector<Count, Scalar>& Wm, const matrix<R,
   return plus(ref, acc);
 }
 
-/// The deviations Yᵢ ⊟ ȳ as the columns of a matrix.
-template <int R, int Count, class Scalar, class Minus>
-matrix<R, Count, Scalar> deviations(const matrix<R, Count, Scalar>& Y,
-                                    const vector<R, Scalar>& mean, Minus&& minus) {
-  matrix<R, Count, Scalar> D;
-  for (int i = 0; i < Count; ++i) D.col(i) = minus(vector<R, Scalar>(Y.col(i)), mean);
+/// The most ⊟/⊞ rounds manifold_mean takes. Each round is one Gauss–Newton step of the
+/// weighted Karcher mean; its error shrinks by about the points' spread squared per round, so a
+/// spread of 1 rad needs four to six rounds to reach rounding, and ten is a bound that is reached
+/// only when the points straddle a cut (antipodal attitudes) where no mean is defined.
+inline constexpr int manifold_mean_max_rounds = 10;
+/// manifold_mean stops when a round's correction is below this in every tangent component (in
+/// the tangent's units: 10⁻¹³ rad is 6·10⁻¹² degrees), or when it no longer shrinks (rounding
+/// reached, for components whose units make 10⁻¹³ unreachable, such as metres far from the
+/// origin).
+inline constexpr double manifold_mean_tolerance = 1e-13;
+
+/// The weighted mean of the columns of Y on a manifold: starting at Y₀, repeat
+/// ȳ ← ȳ ⊞ Σᵢ Wmᵢ (Yᵢ ⊟ ȳ) until the correction vanishes (manifold_mean_tolerance) or stops
+/// shrinking, at most manifold_mean_max_rounds times. Its first round is weighted_mean's single
+/// step; in a vector space it is exact after that round.
+template <int S, int Count, class Scalar, class Plus, class Minus>
+vector<S, Scalar> manifold_mean(const vector<Count, Scalar>& Wm, const matrix<S, Count, Scalar>& Y,
+                                Plus&& plus, Minus&& minus) {
+  using tangent = std::remove_cvref_t<decltype(minus(vector<S, Scalar>(Y.col(0)),
+                                                     vector<S, Scalar>(Y.col(0))))>;
+  vector<S, Scalar> mean = Y.col(0);
+  Scalar previous = std::numeric_limits<Scalar>::infinity();
+  for (int round = 0; round < manifold_mean_max_rounds; ++round) {
+    tangent step = tangent::Zero();
+    for (int i = (round == 0 ? 1 : 0); i < Count; ++i)  // Y₀ ⊟ Y₀ = 0 in the first round
+      step += Wm[i] * tangent(minus(vector<S, Scalar>(Y.col(i)), mean));
+    mean = plus(mean, step);
+    const Scalar size = step.cwiseAbs().maxCoeff();
+    if (!(size > Scalar(manifold_mean_tolerance)) || !(size < previous)) break;
+    previous = size;
+  }
+  return mean;
+}
+
+/// The deviations Yᵢ ⊟ ȳ as the columns of a matrix (R rows: the tangent's size on a manifold).
+template <int S, int Count, class Scalar, class Minus>
+auto deviations(const matrix<S, Count, Scalar>& Y, const vector<S, Scalar>& mean, Minus&& minus) {
+  using tangent =
+      std::remove_cvref_t<decltype(minus(vector<S, Scalar>(Y.col(0)), vector<S, Scalar>(mean)))>;
+  matrix<tangent::RowsAtCompileTime, Count, Scalar> D;
+  for (int i = 0; i < Count; ++i) D.col(i) = minus(vector<S, Scalar>(Y.col(i)), mean);
   return D;
 }
 

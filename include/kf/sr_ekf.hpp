@@ -32,7 +32,8 @@ class sr_ekf : public detail::filter_shell<sr_ekf<Process>> {
 
  public:
   using shell::N;
-  using typename shell::state, typename shell::covariance, typename shell::scalar;
+  using typename shell::state, typename shell::tangent, typename shell::covariance,
+      typename shell::scalar;
 
   /// Starts from x0 and P0 (factored here, once). Throws std::invalid_argument if x0 is not
   /// finite, P0 is not symmetric positive definite, or an option is out of range.
@@ -41,7 +42,7 @@ class sr_ekf : public detail::filter_shell<sr_ekf<Process>> {
 
  private:
   /// S⁻ from the pre-array [F S, √Q]ᵀ.
-  status time_update(const transition<N, scalar>& step, state& x, covariance& S) const {
+  status time_update(const typename shell::linearized_step& step, state& x, covariance& S) const {
     const auto sqrt_Q = detail::psd_square_root(step.Q);
     if (!sqrt_Q) return status::not_positive_definite;
     matrix<2 * N, N, scalar> pre;
@@ -55,7 +56,7 @@ class sr_ekf : public detail::filter_shell<sr_ekf<Process>> {
   template <class Measurement, class Observed, int M>
   status correct(const Measurement&, const Observed& observed, const vector<M, scalar>&,
                  const matrix<M, M, scalar>& R, const matrix<M, M, scalar>& sqrt_R,
-                 update_result<M, scalar>& result, state& dx, covariance& S) const {
+                 update_result<M, scalar>& result, tangent& dx, covariance& S) const {
     const auto& H = observed.H;
     const covariance& S_prior = this->sqrt_P();
     const matrix<M, N, scalar> HS = H * S_prior;

@@ -54,7 +54,8 @@ class sr_ukf : public detail::filter_shell<sr_ukf<Process, Scheme>> {
 
  public:
   using shell::N;
-  using typename shell::state, typename shell::covariance, typename shell::scalar;
+  using typename shell::state, typename shell::tangent, typename shell::covariance,
+      typename shell::scalar;
   using scheme_type = Scheme;
   static constexpr int points = Scheme::template count<N>;
 
@@ -93,13 +94,13 @@ class sr_ukf : public detail::filter_shell<sr_ukf<Process, Scheme>> {
     // A factor whose S Sᵀ overflows is out before the centre term, which would only fail on it.
     if (!detail::finite(S) || !detail::finite(S.rowwise().squaredNorm()))
       return status::non_finite_model;
-    return steps_.center_update(S, state(dX.col(0)));
+    return steps_.center_update(S, tangent(dX.col(0)));
   }
 
   template <class Measurement, class Observed, int M>
   status correct(const Measurement& model, const Observed& observed, const vector<M, scalar>& zhat,
                  const matrix<M, M, scalar>&, const matrix<M, M, scalar>& sqrt_R,
-                 update_result<M, scalar>& result, state& dx, covariance& S) const {
+                 update_result<M, scalar>& result, tangent& dx, covariance& S) const {
     using meas = vector<M, scalar>;
     matrix<M, points, scalar> dZ;
     matrix<N, points, scalar> dX;
@@ -140,7 +141,7 @@ class sr_ukf : public detail::filter_shell<sr_ukf<Process, Scheme>> {
     if (form_ == sr_update_form::downdate) {
       S = this->sqrt_P();
       for (int j = 0; j < M; ++j)
-        if (!detail::cholesky_update(S, state(Ut.row(j).transpose()), scalar(-1)))
+        if (!detail::cholesky_update(S, tangent(Ut.row(j).transpose()), scalar(-1)))
           return status::downdate_failed;
       return status::accepted;
     }
@@ -148,7 +149,7 @@ class sr_ukf : public detail::filter_shell<sr_ukf<Process, Scheme>> {
         Syy.transpose().template triangularView<Eigen::Upper>().solve(Ut).transpose();
     const matrix<N, points, scalar> E = dX - K * dZ;
     S = steps_.triangularize(E, matrix<N, M, scalar>(K * sqrt_R));
-    return steps_.center_update(S, state(E.col(0)));
+    return steps_.center_update(S, tangent(E.col(0)));
   }
 
   sr_update_form form_;

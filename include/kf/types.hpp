@@ -20,11 +20,12 @@ using matrix = Eigen::Matrix<Scalar, Rows, Cols>;
 /// One linearised step of a process model: the propagated state f(x), its Jacobian F and the
 /// process noise Q. A model may return all three from one `linearize` member when they share
 /// work (an INS: the attitude's sines and cosines); the filters then call it instead of f, F, Q.
-template <int N, class Scalar = double>
+/// On a manifold the state has N numbers and its error K (the model's tangent): F and Q are K × K.
+template <int N, class Scalar = double, int K = N>
 struct transition {
   vector<N, Scalar> x;
-  matrix<N, N, Scalar> F;
-  matrix<N, N, Scalar> Q;
+  matrix<K, K, Scalar> F;
+  matrix<K, K, Scalar> Q;
 };
 
 /// The input type of a process model that declares none: `predict(dt)` then takes no input.

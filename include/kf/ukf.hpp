@@ -47,7 +47,8 @@ class ukf : public detail::filter_shell<ukf<Process, Scheme>> {
 
  public:
   using shell::N;
-  using typename shell::state, typename shell::covariance, typename shell::scalar;
+  using typename shell::state, typename shell::tangent, typename shell::covariance,
+      typename shell::scalar;
   friend shell;  // it calls the mathematics below
   using scheme_type = Scheme;
   static constexpr int points = Scheme::template count<N>;
@@ -78,7 +79,7 @@ class ukf : public detail::filter_shell<ukf<Process, Scheme>> {
   template <class Measurement, class Observed, int M>
   status correct(const Measurement& model, const Observed& observed, const vector<M, scalar>& zhat,
                  const matrix<M, M, scalar>& R, const matrix<M, M, scalar>&,
-                 update_result<M, scalar>& result, state& dx, covariance& P) const {
+                 update_result<M, scalar>& result, tangent& dx, covariance& P) const {
     const auto& Wc = this->weights().Wc;
     matrix<M, points, scalar> dZ;
     matrix<N, points, scalar> dX;

@@ -37,8 +37,8 @@
 namespace kf::detail {
 
 /// h(x) and H of a linearising filter are usable: every entry finite.
-template <class Measurement>
-bool finite(const linearized_observation<Measurement>& o) {
+template <class Measurement, int K>
+bool finite(const linearized_observation<Measurement, K>& o) {
   return finite(o.zhat) && finite(o.H);
 }
 
@@ -53,8 +53,8 @@ struct traits_of {
 };
 
 /// f(x), F and Q of a linearising filter's step are usable: every entry finite.
-template <int N, class Scalar>
-bool finite(const transition<N, Scalar>& t) {
+template <int N, class Scalar, int K>
+bool finite(const transition<N, Scalar, K>& t) {
   return finite(t.x) && finite(t.F) && finite(t.Q);
 }
 
@@ -64,10 +64,17 @@ class filter_shell {
   using traits = filter_traits<Derived>;
   using process_type = typename traits::process_type;
   using state = safe_state<process_type>;
+  /// The error space: the state itself, or the model's tangent on a manifold
+  /// (docs/writing-a-model.md, "States on manifolds").
+  using tangent = safe_tangent<process_type>;
   using scalar = scalar_of<state>;
   using input = input_of<process_type>;
-  static constexpr int N = dim<state>;
+  /// N, the dimension of the error space: of P, Q, F and the gain's rows. The state's own size
+  /// when the model declares no tangent (then both are N).
+  static constexpr int N = dim<tangent>;
   using covariance = matrix<N, N, scalar>;
+  /// f(x), F and Q of one linearised step: x in the state's storage, F and Q in the error space.
+  using linearized_step = transition<dim<state>, scalar, N>;
   static constexpr bool square_root = traits::square_root;
   static constexpr bool keeps_factor = traits::storage == covariance_storage::covariance_and_factor;
   static constexpr bool unscented = !std::is_void_v<typename traits::scheme_type>;
@@ -95,7 +102,7 @@ class filter_shell {
   template <class Measurement>
   update_result<dim<safe_measurement<Measurement>>, scalar> update(
       const Measurement& model, const safe_measurement<Measurement>& z) {
-    static_assert(check_measurement_model<Measurement, state>());
+    static_assert(check_measurement_model<Measurement, state, N>());
     constexpr int M = dim<safe_measurement<Measurement>>;
     update_result<M, scalar> result;
     if (!finite(z)) {
@@ -119,7 +126,7 @@ class filter_shell {
       result.status = status::non_finite_input;
       return result;
     }
-    state dx;
+    tangent dx;
     covariance C;
     result.status = self().correct(model, observed, zhat, R, *sqrt_R, result, dx, C);
     if (result.status == status::accepted) result.status = commit(boxplus(model_, x_, dx), C);
@@ -220,8 +227,8 @@ class filter_shell {
     if constexpr (unscented) {
       return ut_.observe(model_, model, x_, factor());
     } else {
-      static_assert(check_linearizable_measurement<Measurement, square_root>());
-      return linearize_h(model, x_);
+      static_assert(check_linearizable_measurement<Measurement, square_root, N>());
+      return linearize_h(model_, model, x_);
     }
   }
 

@@ -23,7 +23,7 @@ auto call_f(const Process& m, const X& x, const input_of<Process>& u,
 
 /// Q(x, dt) or Q(x, u, dt).
 template <class Process>
-matrix<state_dim<Process>, state_dim<Process>, scalar_of<state_of<Process>>> call_Q(
+matrix<tangent_dim<Process>, tangent_dim<Process>, scalar_of<state_of<Process>>> call_Q(
     const Process& m, const state_of<Process>& x, const input_of<Process>& u,
     scalar_of<state_of<Process>> dt) {
   if constexpr (declares_input<Process>) {
@@ -38,11 +38,34 @@ matrix<state_dim<Process>, state_dim<Process>, scalar_of<state_of<Process>>> cal
 template <class Process>
 struct linearized_transition {
   state_of<Process> fx;
-  matrix<state_dim<Process>, state_dim<Process>, scalar_of<state_of<Process>>> F;
+  matrix<tangent_dim<Process>, tangent_dim<Process>, scalar_of<state_of<Process>>> F;
 };
 
+/// The point x ⊞ δ over dual numbers, δ seeded with unit gradients at 0 (one derivative per
+/// tangent direction): the argument through which automatic differentiation on a manifold sees
+/// a function of the error δ instead of the stored x.
+template <class Process>
+vector<state_dim<Process>, tangent_dual<Process>> seed_on_manifold(const Process& m,
+                                                                   const state_of<Process>& x) {
+  using D = tangent_dual<Process>;
+  const vector<tangent_dim<Process>, D> delta =
+      seed(vector<tangent_dim<Process>, scalar_of<state_of<Process>>>::Zero().eval());
+  return m.boxplus(vector<state_dim<Process>, D>(x.template cast<D>()), delta);
+}
+
+/// The values of a vector of duals, and their gradients as the rows of a Jacobian.
+template <int R, class D, int K, class Scalar>
+void split_duals(const vector<R, D>& y, vector<R, Scalar>& value, matrix<R, K, Scalar>& J) {
+  for (int i = 0; i < R; ++i) {
+    value[i] = y[i].value();
+    J.row(i) = y[i].gradient().transpose();
+  }
+}
+
 /// The model's own F when it has one, forward-mode automatic differentiation of a template f
-/// otherwise (one evaluation of f over dual numbers gives f(x) and F together).
+/// otherwise (one evaluation of f over dual numbers gives f(x) and F together). On a manifold
+/// the duals differentiate the error: F = ∂[f(x ⊞ δ) ⊟ f(x)]/∂δ at δ = 0, with one evaluation of
+/// f at x ⊞ δ whose value is f(x).
 template <class Process>
 linearized_transition<Process> linearize_f(const Process& m, const state_of<Process>& x,
                                            const input_of<Process>& u,
@@ -54,6 +77,16 @@ linearized_transition<Process> linearize_f(const Process& m, const state_of<Proc
       (void)u;
       return {m.f(x, dt), m.F(x, dt)};
     }
+  } else if constexpr (declares_tangent<Process>) {
+    using D = tangent_dual<Process>;
+    constexpr int N = state_dim<Process>, K = tangent_dim<Process>;
+    const vector<N, D> y = call_f(m, seed_on_manifold(m, x), u, dt);
+    linearized_transition<Process> out;
+    for (int i = 0; i < N; ++i) out.fx[i] = y[i].value();
+    const vector<K, D> error = m.boxminus(y, vector<N, D>(out.fx.template cast<D>()));
+    vector<K, scalar_of<state_of<Process>>> zero;
+    split_duals(error, zero, out.F);
+    return out;
   } else {
     const auto r = kf::jacobian([&](const auto& xd) { return call_f(m, xd, u, dt); }, x);
     return {r.value, r.J};
@@ -63,7 +96,7 @@ linearized_transition<Process> linearize_f(const Process& m, const state_of<Proc
 /// f(x), F and Q of one step: the model's joint `linearize` when it has one, otherwise f and F
 /// by linearize_f and Q by call_Q.
 template <class Process>
-transition<state_dim<Process>, scalar_of<state_of<Process>>> linearize_step(
+transition<state_dim<Process>, scalar_of<state_of<Process>>, tangent_dim<Process>> linearize_step(
     const Process& m, const state_of<Process>& x, const input_of<Process>& u,
     scalar_of<state_of<Process>> dt) {
   if constexpr (has_joint_linearization<Process>) {
@@ -79,13 +112,14 @@ transition<state_dim<Process>, scalar_of<state_of<Process>>> linearize_step(
   }
 }
 
-/// h(x) and its Jacobian H.
-template <class Measurement>
+/// h(x) and its Jacobian H (M × K, K the filter's error dimension).
+template <class Measurement, int K = state_dim<Measurement>>
 struct linearized_observation {
   measurement_of<Measurement> zhat;
-  matrix<measurement_dim<Measurement>, state_dim<Measurement>, scalar_of<state_of<Measurement>>> H;
+  matrix<measurement_dim<Measurement>, K, scalar_of<state_of<Measurement>>> H;
 };
 
+/// h and H at x in a vector space: the model's H, or automatic differentiation of h.
 template <class Measurement>
 linearized_observation<Measurement> linearize_h(const Measurement& m,
                                                 const state_of<Measurement>& x) {
@@ -94,6 +128,24 @@ linearized_observation<Measurement> linearize_h(const Measurement& m,
   } else {
     const auto r = kf::jacobian([&](const auto& xd) { return m.h(xd); }, x);
     return {r.value, r.J};
+  }
+}
+
+/// h and H at x for a filter over `process`: on a manifold the model's H (M × K), or automatic
+/// differentiation of h through x ⊞ δ (H = ∂h(x ⊞ δ)/∂δ at δ = 0); otherwise as above.
+template <class Process, class Measurement>
+linearized_observation<Measurement, tangent_dim<Process>> linearize_h(
+    const Process& process, const Measurement& m, const state_of<Measurement>& x) {
+  if constexpr (!declares_tangent<Process>) {
+    (void)process;
+    return linearize_h(m, x);
+  } else if constexpr (has_observation_jacobian<Measurement, tangent_dim<Process>>) {
+    (void)process;
+    return {m.h(x), m.H(x)};
+  } else {
+    linearized_observation<Measurement, tangent_dim<Process>> out;
+    split_duals(m.h(seed_on_manifold(process, x)), out.zhat, out.H);
+    return out;
   }
 }
 
@@ -111,7 +163,7 @@ measurement_of<Measurement> residual(const Measurement& m, const measurement_of<
 /// x ⊞ dx and a ⊟ b: the process model's manifold operations, or + and −.
 template <class Process>
 state_of<Process> boxplus(const Process& m, const state_of<Process>& x,
-                          const state_of<Process>& dx) {
+                          const tangent_of<Process>& dx) {
   if constexpr (has_manifold_operations<Process>) {
     return m.boxplus(x, dx);
   } else {
@@ -120,8 +172,8 @@ state_of<Process> boxplus(const Process& m, const state_of<Process>& x,
 }
 
 template <class Process>
-state_of<Process> boxminus(const Process& m, const state_of<Process>& a,
-                           const state_of<Process>& b) {
+tangent_of<Process> boxminus(const Process& m, const state_of<Process>& a,
+                             const state_of<Process>& b) {
   if constexpr (has_manifold_operations<Process>) {
     return m.boxminus(a, b);
   } else {

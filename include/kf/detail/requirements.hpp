@@ -26,6 +26,18 @@ struct safe_state_impl<M> {
 template <class M>
 using safe_state = typename safe_state_impl<M>::type;
 
+/// The model's error space: its tangent, or its (safe) state.
+template <class M>
+struct safe_tangent_impl {
+  using type = safe_state<M>;
+};
+template <declares_tangent M>
+struct safe_tangent_impl<M> {
+  using type = typename M::tangent;
+};
+template <class M>
+using safe_tangent = typename safe_tangent_impl<M>::type;
+
 template <class M>
 struct safe_measurement_impl {
   using type = vector<1>;
@@ -51,6 +63,37 @@ concept declares_any_H = requires(const M& m, const state_of<M>& x) {
   m.H(x);
 };
 
+/// The type of the second parameter of a const member function (or a static one), decayed.
+template <class F>
+struct second_parameter {
+  using type = void;
+};
+template <class R, class C, class A, class B>
+struct second_parameter<R (C::*)(A, B) const> {
+  using type = std::remove_cvref_t<B>;
+};
+template <class R, class A, class B>
+struct second_parameter<R (*)(A, B)> {  // a static member (kf::manifold's)
+  using type = std::remove_cvref_t<B>;
+};
+
+/// `boxplus` takes the correction as the model's tangent, not as another vector that Eigen's
+/// unconstrained converting constructor would silently accept (a state-sized δ, say). A plain
+/// member's second parameter is read off its pointer, a template's off its double instance;
+/// an overload set that neither reveals is given the benefit of the doubt.
+template <class M>
+constexpr bool boxplus_takes_tangent() {
+  if constexpr (requires { &M::boxplus; }) {
+    return std::is_same_v<typename second_parameter<decltype(&M::boxplus)>::type, tangent_of<M>>;
+  } else if constexpr (requires { &M::template boxplus<scalar_of<state_of<M>>>; }) {
+    return std::is_same_v<
+        typename second_parameter<decltype(&M::template boxplus<scalar_of<state_of<M>>>)>::type,
+        tangent_of<M>>;
+  } else {
+    return true;
+  }
+}
+
 /// What every filter needs of its process model. Instantiated as a base-free check object.
 template <class Process>
 constexpr bool check_process_model() {
@@ -66,16 +109,31 @@ constexpr bool check_process_model() {
                   "kf: the process model needs the process noise `kf::matrix<N, N> Q(const state& "
                   "x, double dt) const` (or `Q(x, u, dt)` with an input); "
                   "kf::discretize_van_loan builds it from a continuous model");
-    static_assert(!declares_any_F<Process> || has_transition_jacobian<Process>,
-                  "kf: the process model's `F` must return a kf::matrix<N, N> with N the state's "
-                  "size and the state's scalar (its RowsAtCompileTime and ColsAtCompileTime are "
-                  "checked)");
+    if constexpr (declares_tangent<Process>) {
+      static_assert((has_manifold_operations<Process> && boxplus_takes_tangent<Process>()) ||
+                        tangent_dim<Process> == state_dim<Process>,
+                    "kf: the process model declares `using tangent = kf::vector<K>;` and so needs "
+                    "`state boxplus(const state& x, const tangent& d) const` returning the state "
+                    "and `tangent boxminus(const state& a, const state& b) const` returning a "
+                    "kf::vector<K> (the shapes are checked); kf/so3.hpp has them for a unit "
+                    "quaternion");
+      static_assert(!declares_any_F<Process> || has_transition_jacobian<Process>,
+                    "kf: on a manifold the process model's `F` must return a kf::matrix<K, K> "
+                    "with K the tangent's size (the Jacobian of the error, ∂[f(x ⊞ δ) ⊟ f(x)]/∂δ) "
+                    "and the state's scalar");
+    } else {
+      static_assert(!declares_any_F<Process> || has_transition_jacobian<Process>,
+                    "kf: the process model's `F` must return a kf::matrix<N, N> with N the state's "
+                    "size and the state's scalar (its RowsAtCompileTime and ColsAtCompileTime are "
+                    "checked)");
+    }
   }
   return true;
 }
 
-/// What every filter needs of a measurement model used with a filter over `State`.
-template <class Measurement, class State>
+/// What every filter needs of a measurement model used with a filter over `State` whose error
+/// space has K dimensions (K = N unless the process model declares a tangent).
+template <class Measurement, class State, int K = dim<State>>
 constexpr bool check_measurement_model() {
   static_assert(declares_state<Measurement>,
                 "kf: the measurement model needs `using state = ...;`, the filter's state type");
@@ -92,9 +150,16 @@ constexpr bool check_measurement_model() {
     static_assert(has_measurement_noise<Measurement>,
                   "kf: the measurement model needs the noise covariance `kf::matrix<M, M> R(const "
                   "state& x) const`");
-    static_assert(!declares_any_H<Measurement> || has_observation_jacobian<Measurement>,
-                  "kf: the measurement model's `H` must return a kf::matrix<M, N> (M the "
-                  "measurement's size, N the state's) with the state's scalar");
+    if constexpr (K == dim<State>) {
+      static_assert(!declares_any_H<Measurement> || has_observation_jacobian<Measurement, K>,
+                    "kf: the measurement model's `H` must return a kf::matrix<M, N> (M the "
+                    "measurement's size, N the state's) with the state's scalar");
+    } else {
+      static_assert(!declares_any_H<Measurement> || has_observation_jacobian<Measurement, K>,
+                    "kf: on a manifold the measurement model's `H` must return a kf::matrix<M, K> "
+                    "(M the measurement's size, K the process model's tangent size: ∂h(x ⊞ δ)/∂δ) "
+                    "with the state's scalar");
+    }
   }
   return true;
 }
@@ -106,6 +171,16 @@ template <class Process, class Scheme, bool SquareRoot>
 constexpr bool check_filter_process() {
   if constexpr (std::is_void_v<Scheme>) {
     constexpr bool ok = !process_model<Process> || linearizable_process_model<Process>;
+    if constexpr (declares_tangent<Process>) {
+      static_assert(
+          ok || has_transition_jacobian<Process> || has_differentiable_manifold_operations<Process>,
+          "kf::ekf and kf::sr_ekf: to differentiate a model on a manifold, its `boxplus` "
+          "and `boxminus` must be templates over the scalar too (`template <class T> "
+          "kf::vector<N, T> boxplus(const kf::vector<N, T>& x, const kf::vector<K, T>& "
+          "d) const` and `template <class T> kf::vector<K, T> boxminus(const "
+          "kf::vector<N, T>& a, const kf::vector<N, T>& b) const`), or the model gives "
+          "the error Jacobian `kf::matrix<K, K> F(...)`");
+    }
     if constexpr (!SquareRoot) {
       static_assert(
           ok,
@@ -124,14 +199,14 @@ constexpr bool check_filter_process() {
           "kf::with_numeric_jacobians<Model> adds F by central differences");
     }
   } else if constexpr (!SquareRoot) {
-    static_assert(sigma_point_scheme_for<Scheme, dim<safe_state<Process>>>,
+    static_assert(sigma_point_scheme_for<Scheme, dim<safe_tangent<Process>>>,
                   "kf::ukf: the second template argument must be a sigma-point scheme "
                   "(kf::merwe_scaled, kf::julier or kf::spherical_cubature, or a struct with "
                   "`template <int N> static constexpr int count`, `void validate(int) const` and "
                   "`template <int N, class Scalar> kf::sigma_weights<N, count<N>, Scalar> "
                   "weights() const`)");
   } else {
-    static_assert(sigma_point_scheme_for<Scheme, dim<safe_state<Process>>>,
+    static_assert(sigma_point_scheme_for<Scheme, dim<safe_tangent<Process>>>,
                   "kf::sr_ukf: the second template argument must be a sigma-point scheme "
                   "(kf::merwe_scaled, kf::julier or kf::spherical_cubature, or a struct with "
                   "`template <int N> static constexpr int count`, `void validate(int) const` and "
@@ -142,10 +217,10 @@ constexpr bool check_filter_process() {
 }
 
 /// What kf::ekf and kf::sr_ekf need of a measurement model beyond check_measurement_model: H,
-/// analytic or by automatic differentiation.
-template <class Measurement, bool SquareRoot>
+/// analytic or by automatic differentiation (M × K).
+template <class Measurement, bool SquareRoot, int K = state_dim<Measurement>>
 constexpr bool check_linearizable_measurement() {
-  constexpr bool ok = linearizable_measurement_model<Measurement>;
+  constexpr bool ok = linearizable_measurement_model<Measurement, K>;
   if constexpr (!SquareRoot) {
     static_assert(ok,
                   "kf::ekf::update: the measurement model needs the Jacobian `kf::matrix<M, N> "

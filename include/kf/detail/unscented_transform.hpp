@@ -12,7 +12,8 @@
 
 namespace kf::detail {
 
-/// The sigma points χ and their images Z = h(χ) of one unscented measurement update.
+/// The sigma points χ (as stored states, N numbers each) and their images Z = h(χ) of one
+/// unscented measurement update.
 template <int N, int M, int Points, class Scalar>
 struct sigma_observation {
   matrix<N, Points, Scalar> chi;
@@ -26,41 +27,46 @@ bool finite(const sigma_observation<N, M, Points, Scalar>& o) {
 }
 
 /// The images X = f(χ) of the sigma points over one step, Q at the mean, and the points χ
-/// themselves (the unscented smoother's cross-covariance needs them).
-template <int N, int Points, class Scalar>
+/// themselves (the unscented smoother's cross-covariance needs them). Points are stored states
+/// (N numbers); Q lives in the error space (K × K, K = N unless the model declares a tangent).
+template <int N, int Points, class Scalar, int K = N>
 struct sigma_propagation {
   matrix<N, Points, Scalar> X;
-  matrix<N, N, Scalar> Q;
+  matrix<K, K, Scalar> Q;
   matrix<N, Points, Scalar> chi;
 };
 
 /// f returned finite values at every sigma point, and Q is finite.
-template <int N, int Points, class Scalar>
-bool finite(const sigma_propagation<N, Points, Scalar>& p) {
+template <int N, int Points, class Scalar, int K>
+bool finite(const sigma_propagation<N, Points, Scalar, K>& p) {
   return finite(p.X) && finite(p.Q);
 }
 
-/// A scheme with its weights for dimension N, computed (and so validated) once.
+/// A scheme with its weights for the error dimension K, computed (and so validated) once. On a
+/// manifold (a declared tangent) the points are drawn in the tangent space and mapped through
+/// ⊞, their mean is found by iterating ⊟ and ⊞ (manifold_mean), and the deviations are ⊟.
 template <class Process, class Scheme>
 class unscented_transform {
  public:
   using state = safe_state<Process>;
+  using tangent = safe_tangent<Process>;
   using scalar = scalar_of<state>;
-  static constexpr int N = dim<state>;
-  static constexpr int points = Scheme::template count<N>;
-  using weights_type = sigma_weights<N, points, scalar>;
+  static constexpr int N = dim<state>;    ///< numbers stored per state
+  static constexpr int K = dim<tangent>;  ///< the error dimension, which sets the points
+  static constexpr int points = Scheme::template count<K>;
+  using weights_type = sigma_weights<K, points, scalar>;
 
   explicit unscented_transform(const Scheme& scheme)
-      : scheme_(scheme), w_(scheme_.template weights<N, scalar>()) {}
+      : scheme_(scheme), w_(scheme_.template weights<K, scalar>()) {}
 
   const Scheme& scheme() const { return scheme_; }
   const weights_type& weights() const { return w_; }
 
   /// χ = the sigma points of (x, L L ᵀ), through f: X = f(χ, u, dt), and Q(x, u, dt).
-  sigma_propagation<N, points, scalar> propagate(const Process& model, const state& x,
-                                                 const matrix<N, N, scalar>& L,
-                                                 const input_of<Process>& u, scalar dt) const {
-    sigma_propagation<N, points, scalar> p;
+  sigma_propagation<N, points, scalar, K> propagate(const Process& model, const state& x,
+                                                    const matrix<K, K, scalar>& L,
+                                                    const input_of<Process>& u, scalar dt) const {
+    sigma_propagation<N, points, scalar, K> p;
     p.chi = sigma_points(w_, x, L, plus(model));
     for (int i = 0; i < points; ++i) p.X.col(i) = call_f(model, state(p.chi.col(i)), u, dt);
     p.Q = call_Q(model, x, u, dt);
@@ -70,7 +76,7 @@ class unscented_transform {
   /// χ = fresh sigma points of (x, L Lᵀ), through h: Z = h(χ).
   template <class Measurement>
   auto observe(const Process& process, const Measurement& model, const state& x,
-               const matrix<N, N, scalar>& L) const {
+               const matrix<K, K, scalar>& L) const {
     constexpr int M = measurement_dim<Measurement>;
     sigma_observation<N, M, points, scalar> o;
     o.chi = sigma_points(w_, x, L, plus(process));
@@ -88,10 +94,17 @@ class unscented_transform {
         measurement_minus<M>(model));
   }
 
-  /// The mean x = X₀ ⊞ Σ Wmᵢ (Xᵢ ⊟ X₀) of propagated points and their deviations Xᵢ ⊟ x.
+  /// The mean x of propagated points and their deviations Xᵢ ⊟ x. Without a declared tangent,
+  /// x = X₀ ⊞ Σ Wmᵢ (Xᵢ ⊟ X₀), exact in a vector space and the wrapped mean for angles; on a
+  /// manifold the same step is repeated from the new estimate until it converges
+  /// (manifold_mean).
   void mean_and_deviations(const Process& model, const matrix<N, points, scalar>& X, state& x,
-                           matrix<N, points, scalar>& dX) const {
-    x = weighted_mean(w_.Wm, X, plus(model), minus(model));
+                           matrix<K, points, scalar>& dX) const {
+    if constexpr (declares_tangent<Process>) {
+      x = manifold_mean(w_.Wm, X, plus(model), minus(model));
+    } else {
+      x = weighted_mean(w_.Wm, X, plus(model), minus(model));
+    }
     dX = deviations(X, x, minus(model));
   }
 
@@ -100,14 +113,14 @@ class unscented_transform {
   void update_deviations(const Process& process, const Measurement& model,
                          const sigma_observation<N, M, points, scalar>& o, const state& x,
                          const vector<M, scalar>& zhat, matrix<M, points, scalar>& dZ,
-                         matrix<N, points, scalar>& dX) const {
+                         matrix<K, points, scalar>& dX) const {
     dZ = deviations(o.Z, zhat, measurement_minus<M>(model));
     dX = deviations(o.chi, x, minus(process));
   }
 
  private:
   static auto plus(const Process& model) {
-    return [&model](const state& x, const state& dx) { return boxplus(model, x, dx); };
+    return [&model](const state& x, const tangent& dx) { return boxplus(model, x, dx); };
   }
   static auto minus(const Process& model) {
     return [&model](const state& a, const state& b) { return boxminus(model, a, b); };
