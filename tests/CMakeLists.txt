@@ -3,10 +3,16 @@
 find_package(doctest 2.4 REQUIRED)
 include(doctest)
 
-# doctest's main and the shared test systems (support/linear_models.cpp), compiled once for every
-# test executable.
-add_library(kf_test_main OBJECT main.cpp support/linear_models.cpp)
-target_link_libraries(kf_test_main PUBLIC kf::kf doctest::doctest kf_warnings)
+# doctest's main, compiled once for every test executable, and the shared test systems
+# (support/linear_models.cpp), compiled once as a static library: the linker takes its object only
+# into a test that uses one of its systems. That keeps it out of the heap-accounting tests, whose
+# Eigen is configured differently (support/heap_accounting.hpp): linked together, the linker would
+# keep one copy of Eigen's inline allocator, possibly the one without the allocation check.
+add_library(kf_test_systems STATIC support/linear_models.cpp)
+target_link_libraries(kf_test_systems PUBLIC kf::kf kf_warnings)
+target_include_directories(kf_test_systems PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+add_library(kf_test_main OBJECT main.cpp)
+target_link_libraries(kf_test_main PUBLIC kf::kf doctest::doctest kf_warnings kf_test_systems)
 target_include_directories(kf_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 
 # kf_add_test(<name> <sources>...): a doctest executable, one CTest entry per test case.

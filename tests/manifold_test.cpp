@@ -258,13 +258,20 @@ TEST_CASE_TEMPLATE("the unscented filters converge from a 90° attitude error wi
   CHECK(error < 3 * sigma);  // converged: consistent with its own covariance (a quarter degree)
 }
 
-TEST_CASE_TEMPLATE("the quaternion stays a unit quaternion over a million predicts", Variant,
-                   KF_ALL_VARIANTS) {
+TEST_CASE_TEMPLATE(
+    "the quaternion stays a unit quaternion over a million predicts (10⁴ unoptimised)", Variant,
+    KF_ALL_VARIANTS) {
   using filter_type = typename Variant::template filter<quaternion_ahrs>;
   const quaternion_ahrs model;
   filter_type filter{model, start_state(), start_covariance(0.1)};
   const kf::vector<3> gyro{0.7, -0.4, 1.1};  // rad/s: 10⁶ steps of 10 ms turn it ~ 2·10⁵ times
+  // 10⁶ in the optimised builds (the README's ./scripts/test); the sanitizer and debug builds,
+  // which run the same arithmetic 15 to 50 times slower, check memory over 10⁴.
+#ifdef NDEBUG
   constexpr int predicts = 1'000'000;
+#else
+  constexpr int predicts = 10'000;
+#endif
   for (int k = 0; k < predicts; ++k) {
     if (!filter.predict(gyro, 0.01)) FAIL("predict " << k << " refused");
     // P grows without updates: restart it every 1000 steps, keeping x (only the norm is tested).
@@ -314,6 +321,40 @@ TEST_CASE_TEMPLATE(
           << " rad, smoothed " << std::sqrt(smoothed_sq / truth.size()));
   CHECK(least >= -1e-12);
   CHECK(smoothed_sq < filtered_sq);
+}
+
+TEST_CASE_TEMPLATE(
+    "on the quaternion AHRS the fixed-lag smoother's estimate of step k − L is the full "
+    "smoother's on the data up to step k",
+    Variant, KF_ALL_VARIANTS) {
+  using filter_type = typename Variant::template filter<quaternion_ahrs>;
+  const quaternion_ahrs model;
+  constexpr std::size_t L = 15;  // 0.15 s: across a fix
+  const filter_type start{model, start_state(), start_covariance(0.05)};
+  kf::fixed_lag_smoother<filter_type, L> online{start};
+  kf::recorder<filter_type> recorded{start};
+  rotating_body body;
+  kf::random_generator rng(29);
+  for (int fix = 0; fix < 5; ++fix) {
+    for (int k = 0; k < steps_per_fix; ++k) {
+      const kf::vector<3> gyro = body.step(model, rng);
+      REQUIRE(online.predict(gyro, body.dt));
+      REQUIRE(recorded.predict(gyro, body.dt));
+    }
+    for (const body_vector* sensor : {&accelerometer, &magnetometer}) {
+      const kf::vector<3> z = body.sense(*sensor, rng);
+      REQUIRE(online.update(*sensor, z));
+      REQUIRE(recorded.update(*sensor, z));
+    }
+  }
+  const auto full = kf::smooth(recorded);
+  REQUIRE(full);
+  const auto lagged = online.lagged();
+  REQUIRE(lagged);
+  REQUIRE(lagged.step == online.newest() - L);
+  // The same backward steps on the same estimates: equal to the last bit.
+  CHECK(bitwise_equal(lagged.estimate.x(), full.estimates[lagged.step].x()));
+  CHECK(bitwise_equal(lagged.estimate.stored(), full.estimates[lagged.step].stored()));
 }
 
 TEST_CASE_TEMPLATE(

@@ -20,6 +20,9 @@ inline std::atomic<long> eigen_malloc_violations{0};
 inline std::atomic<long> operator_new_calls{0};
 }  // namespace kf::testing
 
+// Test support that would otherwise link code compiled with another Eigen configuration reads this
+// (support/linear_models.hpp).
+#define KF_TESTING_HEAP_ACCOUNTING
 #define EIGEN_RUNTIME_NO_MALLOC
 #define eigen_assert(x)                                                                     \
   do {                                                                                      \

@@ -73,8 +73,17 @@ struct exact_kalman_filter {
 // file from compiling them again: Eigen's SVD, LU and Cholesky are among the slowest templates a
 // compiler meets, and the sizes the tests share are compiled once, in support/linear_models.cpp.
 
+#ifndef KF_TESTING_HEAP_ACCOUNTING
 /// The largest singular value of a square matrix (compiled once, in support/linear_models.cpp).
 double spectral_norm(const Eigen::MatrixXd& G);
+#else
+namespace {
+// A heap-accounting test computes it itself, so that it never needs the library's object.
+inline double spectral_norm(const Eigen::MatrixXd& G) {
+  return Eigen::JacobiSVD<Eigen::MatrixXd>(G).singularValues()(0);
+}
+}  // namespace
+#endif
 
 template <int N, int M>
 random_linear_system<N, M>::random_linear_system(std::uint64_t seed) {
@@ -109,10 +118,15 @@ void exact_kalman_filter<N, M>::update(const linear_measurement<N, M>& m, const 
 }
 
 #define KF_TESTING_LINEAR_SIZES(X) X(1, 1) X(2, 1) X(4, 2) X(6, 3) X(13, 5)
+// A heap-accounting test (support/heap_accounting.hpp) compiles its own: it must not link the
+// library's object, whose Eigen has no allocation check (see tests/CMakeLists.txt), so nothing
+// in it may refer to the library.
+#ifndef KF_TESTING_HEAP_ACCOUNTING
 #define KF_TESTING_EXTERN(N, M)                      \
   extern template struct random_linear_system<N, M>; \
   extern template struct exact_kalman_filter<N, M>;
 KF_TESTING_LINEAR_SIZES(KF_TESTING_EXTERN)
 #undef KF_TESTING_EXTERN
+#endif
 
 }  // namespace kf::testing
