@@ -38,10 +38,10 @@ struct quaternion_ahrs : kf::manifold<kf::unit_quaternion, kf::euclidean<3>> {
   // First-order discretisation of white rate noise and a bias random walk: the angle error gains
   // σ_g² dt per step, the bias σ_b² dt.
   kf::matrix<6, 6> Q(const state&, const input&, double dt) const {
-    kf::matrix<6, 6> Q = kf::matrix<6, 6>::Zero();
-    Q.diagonal() << kf::vector<3>::Constant(gyro_noise * gyro_noise * dt),
+    kf::matrix<6, 6> noise = kf::matrix<6, 6>::Zero();
+    noise.diagonal() << kf::vector<3>::Constant(gyro_noise * gyro_noise * dt),
         kf::vector<3>::Constant(bias_walk * bias_walk * dt);
-    return Q;
+    return noise;
   }
 };
 

@@ -53,13 +53,16 @@ vector<state_dim<Process>, tangent_dual<Process>> seed_on_manifold(const Process
   return m.boxplus(vector<state_dim<Process>, D>(x.template cast<D>()), delta);
 }
 
-/// The values of a vector of duals, and their gradients as the rows of a Jacobian.
+/// The gradients of a vector of duals, as the rows of a Jacobian.
 template <int R, class D, int K, class Scalar>
-void split_duals(const vector<R, D>& y, vector<R, Scalar>& value, matrix<R, K, Scalar>& J) {
-  for (int i = 0; i < R; ++i) {
-    value[i] = y[i].value();
-    J.row(i) = y[i].gradient().transpose();
-  }
+void gradients_of(const vector<R, D>& y, matrix<R, K, Scalar>& J) {
+  for (int i = 0; i < R; ++i) J.row(i) = y[i].gradient().transpose();
+}
+
+/// The values of a vector of duals.
+template <int R, class D, class Scalar>
+void values_of(const vector<R, D>& y, vector<R, Scalar>& value) {
+  for (int i = 0; i < R; ++i) value[i] = y[i].value();
 }
 
 /// The model's own F when it has one, forward-mode automatic differentiation of a template f
@@ -82,10 +85,8 @@ linearized_transition<Process> linearize_f(const Process& m, const state_of<Proc
     constexpr int N = state_dim<Process>, K = tangent_dim<Process>;
     const vector<N, D> y = call_f(m, seed_on_manifold(m, x), u, dt);
     linearized_transition<Process> out;
-    for (int i = 0; i < N; ++i) out.fx[i] = y[i].value();
-    const vector<K, D> error = m.boxminus(y, vector<N, D>(out.fx.template cast<D>()));
-    vector<K, scalar_of<state_of<Process>>> zero;
-    split_duals(error, zero, out.F);
+    values_of(y, out.fx);
+    gradients_of(vector<K, D>(m.boxminus(y, vector<N, D>(out.fx.template cast<D>()))), out.F);
     return out;
   } else {
     const auto r = kf::jacobian([&](const auto& xd) { return call_f(m, xd, u, dt); }, x);
@@ -144,7 +145,9 @@ linearized_observation<Measurement, tangent_dim<Process>> linearize_h(
     return {m.h(x), m.H(x)};
   } else {
     linearized_observation<Measurement, tangent_dim<Process>> out;
-    split_duals(m.h(seed_on_manifold(process, x)), out.zhat, out.H);
+    const auto z = m.h(seed_on_manifold(process, x));
+    values_of(z, out.zhat);
+    gradients_of(z, out.H);
     return out;
   }
 }
