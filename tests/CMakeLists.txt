@@ -26,7 +26,8 @@ endfunction()
 # to compile on two cores, so areas are few and each instantiates what it tests.
 file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 list(REMOVE_ITEM test_sources ${CMAKE_CURRENT_SOURCE_DIR}/hydrofoil_test.cpp
-     ${CMAKE_CURRENT_SOURCE_DIR}/soak_test.cpp)
+     ${CMAKE_CURRENT_SOURCE_DIR}/soak_test.cpp ${CMAKE_CURRENT_SOURCE_DIR}/gnss_ins_test.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/gnss_ins_data_test.cpp)
 foreach(source ${test_sources})
   get_filename_component(name ${source} NAME_WE)
   kf_add_test(${name} ${source})
@@ -50,6 +51,14 @@ endforeach()
 if(TARGET kf_hydrofoil AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/hydrofoil_test.cpp)
   kf_add_test(hydrofoil_test hydrofoil_test.cpp)
   target_link_libraries(hydrofoil_test PRIVATE kf_hydrofoil_runs)
+endif()
+
+# The GNSS/INS's tests (its mechanisation, aiding and run; its file readers on the recordings of
+# data/gnss-imu/) need its headers (examples/gnss_ins), so they exist with the examples.
+if(TARGET kf_gnss_ins AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/gnss_ins_test.cpp)
+  kf_add_test(gnss_ins_test gnss_ins_test.cpp gnss_ins_data_test.cpp)
+  target_link_libraries(gnss_ins_test PRIVATE kf_gnss_ins)
+  target_compile_definitions(gnss_ins_test PRIVATE KF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
 
 # The soak (docs/soak.md): hours of hydrofoil cruise per filter, in double and in float, labelled
