@@ -2,17 +2,25 @@
 # it is not timed. Speed is measured by ./scripts/bench, never by a test.
 find_package(benchmark REQUIRED)
 
-# The hydrofoil benchmarks run the example's model (examples/hydrofoil), so they exist with it.
+# The hydrofoil benchmarks run the example's model (examples/hydrofoil), and gnss_ins_bench the
+# GNSS/INS's passes (examples/gnss_ins), so they exist with the examples.
 file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cpp)
 foreach(source ${bench_sources})
   get_filename_component(name ${source} NAME_WE)
   if(name MATCHES "^(hydrofoil|scenario)_bench$" AND NOT TARGET kf_hydrofoil)
     continue()
   endif()
+  if(name STREQUAL "gnss_ins_bench" AND NOT TARGET kf_gnss_ins_runs)
+    continue()
+  endif()
   add_executable(${name} ${source})
   target_link_libraries(${name} PRIVATE kf::kf kf_warnings benchmark::benchmark benchmark::benchmark_main)
   if(name MATCHES "^(hydrofoil|scenario)_bench$")
     target_link_libraries(${name} PRIVATE kf_hydrofoil_runs)  # scenario_bench: run_filter
+  endif()
+  if(name STREQUAL "gnss_ins_bench")  # the whole drive of data/gnss-imu/
+    target_link_libraries(${name} PRIVATE kf_gnss_ins_runs)
+    target_compile_definitions(${name} PRIVATE KF_GNSS_DATA_DIR="${PROJECT_SOURCE_DIR}/data/gnss-imu")
   endif()
   if(name STREQUAL "manifold_bench")  # the quaternion AHRS of the tests
     target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)

@@ -10,6 +10,11 @@ target_link_libraries(kf_gnss_ins INTERFACE kf::kf)
 add_library(kf_gnss_ins_runs STATIC runs/run_ekf.cpp runs/run_ukf.cpp runs/run_sr_ekf.cpp
                                     runs/run_sr_ukf.cpp)
 target_link_libraries(kf_gnss_ins_runs PUBLIC kf_gnss_ins PRIVATE kf_warnings)
+# The 21-error passes with the sensors' scale factors (--scale-factors) double the four units'
+# compile time, and on these recordings they do not help (docs/gnss-ins.md): off by default.
+option(KF_GNSS_INS_SCALE_FACTORS "Build kf-gnss-ins's passes with scale factors (--scale-factors)" OFF)
+target_compile_definitions(kf_gnss_ins_runs PRIVATE
+                           KF_GNSS_INS_SCALE_FACTORS=$<BOOL:${KF_GNSS_INS_SCALE_FACTORS}>)
 
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json 3.10 CONFIG REQUIRED)

@@ -159,6 +159,9 @@ int run(int argc, char** argv) {
     throw app::usage_error("--noise-factor " + std::to_string(noise_factor) +
                            ": must be a positive number");
 
+  if (scale_factors && !runs::scale_factors_built())
+    throw app::usage_error(runs::scale_factors_not_built().what());
+
   std::vector<std::string> filters;
   if (filter_arg == "all") {
     filters.assign(runs::filter_names.begin(), runs::filter_names.end());
@@ -209,6 +212,7 @@ int run(int argc, char** argv) {
   for (std::size_t i = 0; i < filters.size(); ++i) {
     runs::pass_options mine = options;
     mine.progress = [&bar, i](double f) { bar.report(i, f); };
+    mine.budget = filters[i] == "ekf";  // the EKF's own error budget of each outage
     running.push_back(std::async(std::launch::async, [&recording, name = filters[i], mine] {
       return runs::run_filter(name, recording, mine);
     }));
@@ -291,6 +295,7 @@ int main(int argc, char** argv) {
   } catch (const app::usage_error& e) {
     std::fprintf(stderr, "kf-gnss-ins: %s\n", e.what());
     return 2;
+
   } catch (const std::exception& e) {
     std::fprintf(stderr, "kf-gnss-ins: %s\n", e.what());
     return 1;

@@ -15,9 +15,9 @@ writes into DIR (default OUT/plots):
                causal error with its 3σ horizontal bound 3·sqrt(σn²+σe²) (shaded), the smoothed
                error and 3σ (black) where track_<filter>_smoothed.csv exists, outages shaded
                (red), fixes rejected outside the outages marked ×
-  outages.png  end-of-outage horizontal error per outage and filter (causal solid, smoothed
-               hatched, causal 3σ at the outage end as a black tick) with the targets of the data
-               set (drive: median 3 m, every outage 8 m; walk: 2.5 m), log y axis
+  outages.png  per outage and filter: the causal error at its end (solid) and the smoothed largest
+               error during it (hatched), the causal 3σ at the end as a black tick, and the
+               targets of the data set (drive: median 3 m, every outage 8 m; walk: 2.5 m), log y
   biases.png   accelerometer [mg] and gyro [°/h] bias estimates, x/y/z, one line style per filter
 and prints a table per filter: median and max end error, RMS outside the outages (causal and
 smoothed). A filter whose CSV is missing or unreadable is left out of the plots with a note on
@@ -172,48 +172,55 @@ def fig_error(runs, windows, out, dpi):
 
 
 def fig_outages(runs, summary, out, dpi):
-    bars = []  # (run, kind, end errors, causal 3σ at the end or None, median)
+    """Per outage and filter: the causal error at the outage's end (solid; the number the data
+    card scores) and the smoothed largest error during it (hatched: the smoothed end error is
+    always tiny, since the next fix is used)."""
+    bars = []  # (run, kind, values, causal 3σ at the end or None, median)
     for run in runs:
         res = run["result"]
-        for kind, block in (("causal", res), ("smoothed", res.get("smoothed"))):
-            if isinstance(block, dict) and block.get("outages"):
-                ends = [o.get("end_horizontal_m", np.nan) for o in block["outages"]]
-                s3 = [o.get("sigma3_horizontal_end_m", np.nan) for o in block["outages"]]
-                bars.append((run, kind, ends, s3 if kind == "causal" else None,
-                             block.get("median_end_horizontal_m")))
+        if res.get("outages"):
+            bars.append((run, "causal end",
+                         [o.get("end_horizontal_m", np.nan) for o in res["outages"]],
+                         [o.get("sigma3_horizontal_end_m", np.nan) for o in res["outages"]],
+                         res.get("median_end_horizontal_m")))
+        sm = res.get("smoothed")
+        if isinstance(sm, dict) and sm.get("outages"):
+            bars.append((run, "smoothed max",
+                         [o.get("max_horizontal_m", np.nan) for o in sm["outages"]], None,
+                         sm.get("median_max_horizontal_m")))
     if not bars:
         raise ValueError("no per-outage results in summary.json")
     wins = summary.get("outages") or runs[0]["result"].get("outages") or []
     n = max([len(wins)] + [len(b[2]) for b in bars])
     x = np.arange(1, n + 1)
     width = 0.8 / len(bars)
-    fig, ax = plt.subplots(figsize=(max(7.0, 1.0 + 0.9 * n * max(1, len(bars) / 3)), 4.6))
-    for k, (run, kind, ends, s3, med) in enumerate(bars):
-        pos = x[:len(ends)] - 0.4 + width * (k + 0.5)
+    fig, ax = plt.subplots(figsize=(min(14.0, max(7.0, 1.2 + 1.1 * n)), 4.8))
+    for k, (run, kind, values, s3, med) in enumerate(bars):
+        pos = x[:len(values)] - 0.4 + width * (k + 0.5)
         label = "%s %s" % (run["name"], kind)
         if isinstance(med, (int, float)):
             label += " (median %.2f m)" % med
-        if kind == "causal":
-            bar = ax.bar(pos, ends, width, color=run["colour"], label=label)
+        if kind.startswith("causal"):
+            ax.bar(pos, values, width, color=run["colour"], label=label)
         else:
-            bar = ax.bar(pos, ends, width, facecolor="white", edgecolor=run["colour"],
-                         hatch="///", lw=1.0, label=label)
-        ax.bar_label(bar, fmt="%.2g", fontsize=6, padding=1)
+            ax.bar(pos, values, width, facecolor="white", edgecolor=run["colour"],
+                   hatch="///", lw=1.0, label=label)
         if s3 is not None:
-            ax.scatter(pos, s3, marker="_", s=max(40.0, 900.0 * width), color="k", zorder=3,
+            ax.scatter(pos, s3, marker="_", s=max(30.0, 600.0 * width), color="k", zorder=3,
                        label="causal 3σ at the outage end" if k == 0 else None)
     for (value, label), colour in zip(TARGETS.get(summary.get("data"), []), ("C2", "C3")):
         ax.axhline(value, color=colour, ls="--", lw=1.2, label=label)
     ticks = ["%d" % i for i in x]
     for i, w in enumerate(wins[:n]):
         if isinstance(w, dict) and "start_s" in w:
-            ticks[i] += "\n%g–%g s" % (w["start_s"], w.get("end_s", np.nan))
+            ticks[i] += "\n%g s" % w["start_s"]
     ax.set_xticks(x)
     ax.set_xticklabels(ticks, fontsize=8)
-    ax.set_yscale("log")  # smoothed end errors can be orders of magnitude below the causal ones
+    ax.set_yscale("log")  # the smoothed errors are an order of magnitude below the causal ones
     plain_log_ticks(ax)
-    ax.set(xlabel="outage", ylabel="horizontal error at the outage end [m]",
-           title="End-of-outage horizontal error (data: %s)" % summary.get("data", "?"))
+    ax.set(xlabel="outage (and its start)", ylabel="horizontal error [m]",
+           title="Outages of %s: causal error at the end, smoothed largest error"
+           % summary.get("data", "?"))
     ax.grid(alpha=0.3, axis="y", which="both")
     legend_right(ax)
     finish(fig, os.path.join(out, "outages.png"), dpi)

@@ -65,6 +65,18 @@ inline nlohmann::json result_json(const runs::pass_result& p, const data::record
   for (double v : p.gnss_nis) nis += v;
   j["gnss_position_nis_mean"] =
       p.gnss_nis.empty() ? 0.0 : nis / static_cast<double>(p.gnss_nis.size());
+  if (!p.budgets.empty()) {
+    nlohmann::json budgets = nlohmann::json::array();
+    for (const runs::outage_budget& ob : p.budgets) {
+      nlohmann::json sources = nlohmann::json::object();
+      for (const auto& [name, sigma] : ob.sigma_m) sources[name] = sigma;
+      budgets.push_back({{"start_s", ob.start_s},
+                         {"end_s", ob.end_s},
+                         {"horizontal_sigma_m", ob.total_sigma_m},
+                         {"sources_sigma_m", sources}});
+    }
+    j["outage_error_budget"] = budgets;
+  }
   j["predictions"] = p.steps;
   j["wall_time_s"] = p.wall_time_s;
   j["smoother_wall_time_s"] = p.smooth_wall_time_s;

@@ -12,14 +12,19 @@
 #include <cmath>
 #include <cstddef>
 #include <functional>
+#include <initializer_list>
 #include <kf/chi_square.hpp>
+#include <kf/detail/model_access.hpp>
+#include <kf/error_budget.hpp>
 #include <kf/forward_pass.hpp>
 #include <kf/rts_smoother.hpp>
 #include <kf/so3.hpp>
 #include <map>
 #include <numbers>
+#include <optional>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "gnss_ins/data/recording.hpp"
@@ -53,6 +58,7 @@ struct pass_options {
   std::vector<outage> outages;
   bool non_holonomic = true;   // fuse the constraint (only for a car setup)
   bool smooth = false;         // run the RTS smoother after the causal pass
+  bool budget = false;         // split each outage's end covariance by error source
   double pseudo_gate = 0.999;  // NIS gate of the stops' and the constraint's pseudo-measurements
   double zero_velocity_sigma = 0.01;  // m/s
   double float_sigma_factor = 10;     // a float fix's σ: the file's times this ...
@@ -91,6 +97,15 @@ struct update_count {
   int rejected = 0;  // gated, or refused by the filter (any status but accepted)
 };
 
+/// What the horizontal position's uncertainty at an outage's end is made of: the filter's own
+/// covariance at the outage's start, split by the state it belongs to, and each noise and each
+/// pseudo-measurement during the outage (kf::error_budget along the filter's trajectory).
+struct outage_budget {
+  double start_s = 0, end_s = 0;
+  std::vector<std::pair<std::string, double>> sigma_m;  // √(share of σ_n² + σ_e²), by source
+  double total_sigma_m = 0;                             // √(σ_n² + σ_e²) of the total
+};
+
 struct pass_result {
   std::string filter;
   earth::chart chart;
@@ -105,6 +120,7 @@ struct pass_result {
   std::vector<double> gnss_nis;  // the NIS of every position fused (3 degrees of freedom)
   std::vector<kf::vector<3>> gnss_normalized;  // each innovation component over its √S_ii
   std::vector<double> gnss_times_s;            // when
+  std::vector<outage_budget> budgets;          // one per outage, when options.budget
 };
 
 namespace detail {
@@ -195,6 +211,57 @@ model::gnss_position<N> position_model(const data::recording& r, const earth::ch
                                        kf::vector<3>& z) {
   z = chart.to_local(e.lat_deg, e.lon_deg, e.height_m);
   return {chart, r.config.lever_arm, fix_sigma({e.sdn, e.sde, e.sdu}, e.q, o)};
+}
+
+/// The error groups of the state, in the order the budget attributes the start covariance: each
+/// group's share is what it adds to the ones before it (the columns of P's Cholesky factor in
+/// this order), so the shares are positive semi-definite and sum to P.
+struct error_group {
+  const char* name;
+  int offset;
+};
+inline constexpr error_group error_groups[] = {
+    {"attitude at the start", model::layout::d_theta},
+    {"gyro bias at the start", model::layout::d_gyro_bias},
+    {"accelerometer bias at the start", model::layout::d_accel_bias},
+    {"velocity at the start", model::layout::d_v},
+    {"position at the start", model::layout::d_p},
+    {"accelerometer scale factor at the start", model::layout::d_accel_scale},
+    {"gyro scale factor at the start", model::layout::d_gyro_scale}};
+
+template <int K>
+std::vector<kf::named_covariance<K>> split_by_group(const kf::matrix<K, K>& P) {
+  constexpr int groups = K / 3;
+  Eigen::PermutationMatrix<K> order;
+  for (int g = 0; g < groups; ++g)
+    for (int i = 0; i < 3; ++i) order.indices()[3 * g + i] = error_groups[g].offset + i;
+  const kf::matrix<K, K> reordered = order.transpose() * P * order;  // groups in budget order
+  const kf::matrix<K, K> L = reordered.llt().matrixL();
+  std::vector<kf::named_covariance<K>> parts;
+  for (int g = 0; g < groups; ++g) {
+    const kf::matrix<K, 3> columns = L.template middleCols<3>(3 * g);
+    kf::matrix<K, K> part = order * (columns * columns.transpose()) * order.transpose();
+    part = (0.5 * (part + part.transpose())).eval();
+    parts.push_back({error_groups[g].name, part});
+  }
+  return parts;
+}
+
+/// The process noise of one step split into its sources (the blocks of model::strapdown::Q).
+template <int K>
+std::vector<kf::named_covariance<K>> split_noise(const kf::matrix<K, K>& Q) {
+  using namespace model::layout;
+  auto block = [&](const char* name, std::initializer_list<int> offsets) {
+    kf::matrix<K, K> part = kf::matrix<K, K>::Zero();
+    for (int a : offsets)
+      for (int b : offsets) part.template block<3, 3>(a, b) = Q.template block<3, 3>(a, b);
+    return kf::named_covariance<K>{name, part};
+  };
+  std::vector<kf::named_covariance<K>> out{
+      block("gyro white noise", {d_theta}), block("accelerometer white noise", {d_v, d_p}),
+      block("accelerometer bias walk", {d_accel_bias}), block("gyro bias walk", {d_gyro_bias})};
+  if constexpr (K > 15) out.push_back(block("scale factor walk", {d_accel_scale, d_gyro_scale}));
+  return out;
 }
 
 template <int N, int K>
@@ -302,6 +369,10 @@ pass_result run_pass(const data::recording& r, const pass_options& o, const std:
   std::vector<std::size_t> pass_index(gnss.size(), static_cast<std::size_t>(-1));
   std::vector<std::size_t> output_epochs;
 
+  // The error budget of the outage under way (options.budget).
+  std::optional<kf::error_budget<process_type::K>> budget;
+  double budget_start_s = 0;
+
   detail::imu_track imu(r.imu);
   double t = gnss[k].t;
   kf::vector<6> u_prev = imu.at(t);
@@ -309,6 +380,11 @@ pass_result run_pass(const data::recording& r, const pass_options& o, const std:
     const kf::vector<6> u_next = imu.at(t_next);
     const kf::vector<6> u = 0.5 * (u_prev + u_next);  // the mean reading over the interval
     const double dt = t_next - t;
+    if (budget) {
+      const state& x = filter.x();
+      budget->predict(kf::detail::linearize_f(filter.model(), x, u, dt).F,
+                      detail::split_noise(filter.model().Q(x, u, dt)));
+    }
     const kf::predict_result pr = filter.predict(u, dt);
     if (!pr)
       throw std::runtime_error(name + ": the prediction at t = " + std::to_string(t - t_first) +
@@ -329,6 +405,9 @@ pass_result run_pass(const data::recording& r, const pass_options& o, const std:
     const auto result = trial.update(m, z);
     constexpr int M = std::decay_t<decltype(z)>::RowsAtCompileTime;
     const bool ok = result && result.nis <= kf::chi_square_quantile(o.pseudo_gate, M);
+    if (ok && budget)
+      (void)budget->update(kind, kf::detail::linearize_h(filter.model(), m, filter.x()).H,
+                           m.R(filter.x()));
     if (ok) filter = std::move(trial);
     count(kind, ok);
   };
@@ -339,6 +418,10 @@ pass_result run_pass(const data::recording& r, const pass_options& o, const std:
     if (e.t > r.imu.back().t) break;
     const double t_s = e.t - t_first;
     const bool withheld = detail::in_outage(o.outages, t_s);
+    if (o.budget && withheld && !budget) {  // an outage begins: from the filter's P
+      budget.emplace(detail::split_by_group(covariance(filter.P())));
+      budget_start_s = t_s;
+    }
     const bool usable = !withheld && (e.q == 1 || e.q == 2);
     // The file's velocity is the mean over the interval since the previous epoch (it equals the
     // positions' backward difference, docs/gnss-ins.md): it refers to the interval's middle.
@@ -420,6 +503,20 @@ pass_result run_pass(const data::recording& r, const pass_options& o, const std:
       gated_update("non_holonomic", model::non_holonomic<N>{sigma}, kf::vector<2>::Zero().eval());
     }
 
+    if (budget && (k == last || !detail::in_outage(o.outages, gnss[k + 1].t - t_first))) {
+      // The outage ends at this epoch: the horizontal position's variance, source by source.
+      kf::matrix<2, process_type::K> C = kf::matrix<2, process_type::K>::Zero();
+      C(0, d_p) = C(1, d_p + 1) = 1;
+      const auto table = budget->table(C);
+      outage_budget b;
+      b.start_s = budget_start_s;
+      b.end_s = t_s;
+      for (const auto& row : table.rows)
+        b.sigma_m.emplace_back(row.source, std::sqrt(std::max(0.0, row.covariance.trace())));
+      b.total_sigma_m = std::sqrt(table.total.trace());
+      out.budgets.push_back(std::move(b));
+      budget.reset();
+    }
     out.causal.push_back(detail::read_out(filter.x(), filter.P(), fix, t_s, k, used, withheld));
     if (pass) pass_index[k] = pass->size() - 1;
     if (o.progress && k % 64 == 0) o.progress(static_cast<double>(k) / static_cast<double>(last));

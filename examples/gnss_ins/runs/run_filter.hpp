@@ -14,6 +14,19 @@
 
 namespace gnss_ins::runs {
 
+/// A pass with scale factors asked of a build without them: the 21-error passes double the
+/// compile time of the four filters, so they are built only with CMake's
+/// -DKF_GNSS_INS_SCALE_FACTORS=ON (docs/gnss-ins.md, "Scale factors").
+struct scale_factors_not_built : std::invalid_argument {
+  scale_factors_not_built()
+      : std::invalid_argument(
+            "--scale-factors: this build has no scale-factor passes; configure with "
+            "-DKF_GNSS_INS_SCALE_FACTORS=ON") {}
+};
+
+/// Whether this build has the scale-factor passes.
+bool scale_factors_built();
+
 /// kf's four filters, by the names the app and summary.json use.
 inline constexpr std::array<std::string_view, 4> filter_names{"ekf", "ukf", "sr-ekf", "sr-ukf"};
 

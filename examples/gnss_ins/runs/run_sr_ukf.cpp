@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
-// The passes of kf::sr_ukf over the strapdown model, with and without scale factors, compiled once
-// (runs/run_filter.hpp).
+// The pass of kf::sr_ukf over the strapdown model, compiled once (runs/run_filter.hpp); with scale
+// factors too when CMake's KF_GNSS_INS_SCALE_FACTORS is on.
 #include <kf/sr_ukf.hpp>
 
 #include "gnss_ins/runs/pass.hpp"
@@ -9,8 +9,12 @@
 namespace gnss_ins::runs {
 
 pass_result run_sr_ukf(const data::recording& r, const pass_options& o) {
+#if KF_GNSS_INS_SCALE_FACTORS
   if (o.scale_factors)
     return run_pass<kf::sr_ukf<model::strapdown_with_scale_factors>>(r, o, "sr-ukf");
+#else
+  if (o.scale_factors) throw scale_factors_not_built();
+#endif
   return run_pass<kf::sr_ukf<model::strapdown>>(r, o, "sr-ukf");
 }
 
