@@ -195,37 +195,44 @@ TEST_CASE(
         1e-15 * whole.diagonal().tail<6>().norm());
 }
 
-TEST_CASE(
+TEST_CASE_TEMPLATE(
     "the EKF's automatic F on the strapdown manifold equals central differences of f(x ⊞ δ) ⊟ "
-    "f(x)") {
-  const earth::chart chart = site();
-  const model::strapdown m = strapdown_at(chart);
-  kf::vector<16> x = state(model::from_euler(5 * deg, -8 * deg, 200 * deg),
-                           kf::vector<3>(8, -3, 0.5), kf::vector<3>(120, -40, 7));
-  x.segment<3>(model::layout::accel_bias) = kf::vector<3>(0.05, -0.02, 0.1);
-  x.segment<3>(model::layout::gyro_bias) = kf::vector<3>(1e-3, -2e-3, 3e-3);
+    "f(x), with and without scale factors",
+    Model, model::strapdown, model::strapdown_with_scale_factors) {
+  constexpr int N = Model::N, K = Model::K;
+  Model m;
+  m.chart = site();
+  m.noise = data::card_noise();
+  kf::vector<N> x = kf::vector<N>::Zero();
+  x.template head<16>() = state(model::from_euler(5 * deg, -8 * deg, 200 * deg),
+                                kf::vector<3>(8, -3, 0.5), kf::vector<3>(120, -40, 7));
+  x.template segment<3>(model::layout::accel_bias) = kf::vector<3>(0.05, -0.02, 0.1);
+  x.template segment<3>(model::layout::gyro_bias) = kf::vector<3>(1e-3, -2e-3, 3e-3);
+  if constexpr (Model::scale_factors) {
+    x.template segment<3>(model::layout::accel_scale) = kf::vector<3>(0.01, -0.005, 0.002);
+    x.template segment<3>(model::layout::gyro_scale) = kf::vector<3>(-0.01, 0.003, 0.008);
+  }
   kf::vector<6> u;
   u << 0.5, 1.5, -9.7, 0.05, -0.1, 0.4;
   const double dt = 0.01;
   const auto lin = kf::detail::linearize_f(m, x, u, dt);
-  const kf::vector<16> fx = m.f(x, u, dt);
+  const kf::vector<N> fx = m.f(x, u, dt);
   CHECK((lin.fx - fx).norm() < 1e-15 * fx.norm());
   // Central differences with steps of 1e-6 in each error direction: truncation O(h²) and
   // rounding O(ε |f| / h) bound their error near 1e-7 for entries of order 1.
-  kf::matrix<15, 15> numeric;
-  for (int j = 0; j < 15; ++j) {
-    kf::vector<15> d = kf::vector<15>::Zero();
+  kf::matrix<K, K> numeric;
+  for (int j = 0; j < K; ++j) {
+    kf::vector<K> d = kf::vector<K>::Zero();
     d[j] = 1e-6;
-    const kf::vector<16> plus = m.f(model::strapdown::boxplus<double>(x, d), u, dt);
-    const kf::vector<16> minus =
-        m.f(model::strapdown::boxplus<double>(x, kf::vector<15>(-d)), u, dt);
-    numeric.col(j) = (model::strapdown::boxminus<double>(plus, fx) -
-                      model::strapdown::boxminus<double>(minus, fx)) /
-                     2e-6;
+    const kf::vector<N> plus = m.f(Model::template boxplus<double>(x, d), u, dt);
+    const kf::vector<N> minus = m.f(Model::template boxplus<double>(x, kf::vector<K>(-d)), u, dt);
+    numeric.col(j) =
+        (Model::template boxminus<double>(plus, fx) - Model::template boxminus<double>(minus, fx)) /
+        2e-6;
   }
   CHECK((lin.F - numeric).cwiseAbs().maxCoeff() < 1e-6);
   // And it is the identity plus terms of order dt: one step is a small perturbation.
-  CHECK((lin.F - kf::matrix<15, 15>::Identity()).cwiseAbs().maxCoeff() < 0.2);
+  CHECK((lin.F - kf::matrix<K, K>::Identity()).cwiseAbs().maxCoeff() < 0.2);
 }
 
 TEST_CASE("the data card's standard test has 11 outages on the drive and 2 on the walk") {

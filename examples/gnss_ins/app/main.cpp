@@ -242,6 +242,14 @@ int run(int argc, char** argv) {
                       {"non_holonomic", config.car && options.non_holonomic},
                       {"gnss_velocity", options.fuse_velocity},
                       {"scale_factors", options.scale_factors}};
+  const data::still_noise still =
+      data::measure_still_noise(recording.imu, config.still, options.imu_bandwidth_hz);
+  summary["setup"]["still_noise"] = {
+      {"span_s", still.span_s},
+      {"gyro_white", still.gyro_white},
+      {"accel_white", still.accel_white},
+      {"gyro_white_over_card", still.gyro_white / config.noise.gyro_white},
+      {"accel_white_over_card", still.accel_white / config.noise.accel_white}};
   summary["files"] = {recording.files.pos.filename().string(),
                       recording.files.imu.filename().string()};
   nlohmann::json windows = nlohmann::json::array();
