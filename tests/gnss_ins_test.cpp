@@ -146,7 +146,7 @@ TEST_CASE("the antenna's lever arm: position and velocity by hand") {
   const kf::vector<3> p0{10, 20, 5};
   const kf::vector<16> x = state(q, kf::vector<3>(0, 3, 0), p0);
 
-  const model::gnss_position right{chart, kf::vector<3>(0, 0.5, 0), kf::vector<3>::Ones()};
+  const model::gnss_position<> right{chart, kf::vector<3>(0, 0.5, 0), kf::vector<3>::Ones()};
   const kf::vector<3> z = right.h(x);
   const double scale = chart.north_scale / (earth::radii_at(chart.latitude(10.0)).meridian +
                                             chart.height0 + 5);  // chart metres per metre north
@@ -154,8 +154,8 @@ TEST_CASE("the antenna's lever arm: position and velocity by hand") {
   CHECK(z[1] == doctest::Approx(20).epsilon(1e-12));
   CHECK(z[2] == doctest::Approx(5).epsilon(1e-12));
 
-  const model::gnss_velocity ahead{kf::vector<3>(1, 0, 0), kf::vector<3>(0, 0, 1),
-                                   kf::vector<3>::Ones()};
+  const model::gnss_velocity<> ahead{kf::vector<3>(1, 0, 0), kf::vector<3>(0, 0, 1),
+                                     kf::vector<3>::Ones()};
   const kf::vector<3> vz = ahead.h(x);
   CHECK(vz[0] == doctest::Approx(-1).epsilon(1e-12));  // south
   CHECK(vz[1] == doctest::Approx(3).epsilon(1e-12));   // the vehicle's own 3 m/s east

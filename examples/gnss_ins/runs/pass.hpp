@@ -58,7 +58,7 @@ struct pass_options {
   std::vector<outage> outages;
   bool non_holonomic = true;   // fuse the constraint (only for a car setup)
   bool smooth = false;         // run the RTS smoother after the causal pass
-  bool budget = false;         // split each outage's end covariance by error source
+  bool budget = false;         // split each outage's end covariance by source (ekf, sr_ekf only)
   double pseudo_gate = 0.999;  // NIS gate of the stops' and the constraint's pseudo-measurements
   double zero_velocity_sigma = 0.01;  // m/s
   double float_sigma_factor = 10;     // a float fix's σ: the file's times this ...
@@ -369,7 +369,10 @@ pass_result run_pass(const data::recording& r, const pass_options& o, const std:
   std::vector<std::size_t> pass_index(gnss.size(), static_cast<std::size_t>(-1));
   std::vector<std::size_t> output_epochs;
 
-  // The error budget of the outage under way (options.budget).
+  // The error budget of the outage under way (options.budget), for the linearising filters: it
+  // runs on their F and H (and leaving it out of the unscented filters' units saves their compile
+  // time the automatic differentiation of f and of every h).
+  constexpr bool budgeted = !kf::unscented_filter<Filter>;
   std::optional<kf::error_budget<process_type::K>> budget;
   double budget_start_s = 0;
 
@@ -380,10 +383,12 @@ pass_result run_pass(const data::recording& r, const pass_options& o, const std:
     const kf::vector<6> u_next = imu.at(t_next);
     const kf::vector<6> u = 0.5 * (u_prev + u_next);  // the mean reading over the interval
     const double dt = t_next - t;
-    if (budget) {
-      const state& x = filter.x();
-      budget->predict(kf::detail::linearize_f(filter.model(), x, u, dt).F,
-                      detail::split_noise(filter.model().Q(x, u, dt)));
+    if constexpr (budgeted) {
+      if (budget) {
+        const state& x = filter.x();
+        budget->predict(kf::detail::linearize_f(filter.model(), x, u, dt).F,
+                        detail::split_noise(filter.model().Q(x, u, dt)));
+      }
     }
     const kf::predict_result pr = filter.predict(u, dt);
     if (!pr)
@@ -405,9 +410,11 @@ pass_result run_pass(const data::recording& r, const pass_options& o, const std:
     const auto result = trial.update(m, z);
     constexpr int M = std::decay_t<decltype(z)>::RowsAtCompileTime;
     const bool ok = result && result.nis <= kf::chi_square_quantile(o.pseudo_gate, M);
-    if (ok && budget)
-      (void)budget->update(kind, kf::detail::linearize_h(filter.model(), m, filter.x()).H,
-                           m.R(filter.x()));
+    if constexpr (budgeted) {
+      if (ok && budget)
+        (void)budget->update(kind, kf::detail::linearize_h(filter.model(), m, filter.x()).H,
+                             m.R(filter.x()));
+    }
     if (ok) filter = std::move(trial);
     count(kind, ok);
   };
@@ -418,7 +425,7 @@ pass_result run_pass(const data::recording& r, const pass_options& o, const std:
     if (e.t > r.imu.back().t) break;
     const double t_s = e.t - t_first;
     const bool withheld = detail::in_outage(o.outages, t_s);
-    if (o.budget && withheld && !budget) {  // an outage begins: from the filter's P
+    if (budgeted && o.budget && withheld && !budget) {  // an outage begins: from the filter's P
       budget.emplace(detail::split_by_group(covariance(filter.P())));
       budget_start_s = t_s;
     }
