@@ -367,7 +367,6 @@ pass_result run_pass(const data::recording& r, const pass_options& o, const std:
   std::optional<kf::forward_pass<Filter>> pass;
   if (yaw_known && o.smooth) pass.emplace(filter);
   std::vector<std::size_t> pass_index(gnss.size(), static_cast<std::size_t>(-1));
-  std::vector<std::size_t> output_epochs;
 
   // The error budget of the outage under way (options.budget), for the linearising filters: it
   // runs on their F and H (and leaving it out of the unscented filters' units saves their compile
@@ -529,6 +528,7 @@ pass_result run_pass(const data::recording& r, const pass_options& o, const std:
     if (o.progress && k % 64 == 0) o.progress(static_cast<double>(k) / static_cast<double>(last));
   }
   out.wall_time_s = std::chrono::duration<double>(clock::now() - started).count();
+  if (o.progress) o.progress(1.0);
 
   if (o.smooth && pass) {
     const auto smooth_started = clock::now();
