@@ -403,6 +403,21 @@ def render(results, doc, images):
         w(f"| `{f}` | " + " | ".join(cells) + " |")
     w("")
 
+    # --- the GNSS/INS on a real recording
+    w("## A real recording: the whole drive of kf-gnss-ins")
+    w("")
+    w("`whole_drive/<filter>` (`benchmarks/gnss_ins_bench.cpp`): the 549 s car drive of")
+    w("`data/gnss-imu/` (58 147 predictions, 2 197 GNSS epochs, the 11 standard outages) through")
+    w("one filter over the 15-error strapdown manifold model, causal; `_and_rts` with its smoother")
+    w("(docs/gnss-ins.md, \"Speed\"). One pass is one iteration, files read once outside the timing.")
+    w("")
+    w("| pass | native | portable |")
+    w("|---|---:|---:|")
+    for f in ("ekf", "sr_ekf", "ukf", "sr_ukf", "ekf_and_rts", "ukf_and_unscented_rts"):
+        w(f"| `{f}` | {fmt_time(cpu(m, 'native', f'whole_drive/{f}'))} | "
+          f"{fmt_time(cpu(m, 'portable', f'whole_drive/{f}'))} |")
+    w("")
+
     # --- scenario
     w("## The whole FAST scenario and the Monte Carlo")
     w("")
