@@ -38,6 +38,7 @@ inline nlohmann::json score_json(const runs::score& s) {
           {"median_max_horizontal_m", s.median_max_horizontal_m},
           {"rms_horizontal_outside_m", s.rms_horizontal_outside_m},
           {"rms_vertical_outside_m", s.rms_vertical_outside_m},
+          {"rms_horizontal_outside_before_fix_m", s.rms_horizontal_outside_prior_m},
           {"scored_epochs_outside", s.outside_epochs},
           {"inside_3sigma", s.inside_3sigma}};
 }
@@ -47,8 +48,11 @@ inline nlohmann::json result_json(const runs::pass_result& p, const data::record
                                   const std::vector<runs::outage>& outages) {
   nlohmann::json j = score_json(runs::score_track(p.causal, r, p.chart, outages));
   j["filter"] = p.filter;
-  if (!p.smoothed.empty())
-    j["smoothed"] = score_json(runs::score_track(p.smoothed, r, p.chart, outages));
+  if (!p.smoothed.empty()) {
+    nlohmann::json smoothed = score_json(runs::score_track(p.smoothed, r, p.chart, outages));
+    smoothed.erase("rms_horizontal_outside_before_fix_m");  // a smoother has no "before"
+    j["smoothed"] = smoothed;
+  }
   j["smoother"] = p.smooth_status;
   int rejected = 0;
   nlohmann::json updates = nlohmann::json::object(), refused = nlohmann::json::object();
@@ -118,9 +122,9 @@ inline void write_track(const std::filesystem::path& file,
 /// RTKLIB's signed square root of a covariance entry (its sdne, sdeu, sdun columns).
 inline double signed_sqrt(double c) { return c < 0 ? -std::sqrt(-c) : std::sqrt(c); }
 
-/// solution_<filter>.pos in RTKLIB's solution format: the filter's antenna position and velocity
-/// at every GNSS epoch, Q = 1 where the fix was fused and Q = 2 where the filter coasted, the
-/// height on the input file's own datum.
+/// solution_<filter>.pos in RTKLIB's solution format: the filter's antenna position and the IMU's
+/// velocity (the 5 cm lever arm adds at most 5 cm/s at 1 rad/s) at every GNSS epoch, Q = 1 where
+/// the fix was fused and Q = 2 where the filter coasted, the height on the input file's own datum.
 inline void write_pos(const std::filesystem::path& file,
                       const std::vector<runs::epoch_state>& track, const data::recording& r,
                       const earth::chart& chart, const std::string& filter, bool smoothed) {

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <stdlib.h>
+#include <sys/stat.h>
 
 #include <cerrno>
 #include <filesystem>
@@ -27,7 +28,8 @@ class result_folder {
   /// Checks the target and creates the staging folder beside it (and the target's parent if
   /// missing). Throws usage_error if the target exists and `replace` is false, or if it cannot be
   /// written.
-  result_folder(const std::filesystem::path& target, bool replace) : target_(target) {
+  result_folder(const std::filesystem::path& target, bool replace)
+      : target_(target), replace_(replace) {
     namespace fs = std::filesystem;
     std::error_code ec;
     const std::string shown = target.string();
@@ -52,6 +54,11 @@ class result_folder {
                         why.message() + ")");
     }
     staging_ = pattern;
+    // mkdtemp makes the folder private (0700); the results get the permissions of a folder the
+    // user creates (0777 less the umask).
+    const ::mode_t mask = ::umask(0);
+    ::umask(mask);
+    fs::permissions(staging_, static_cast<fs::perms>(0777 & ~mask), ec);
   }
   result_folder(const result_folder&) = delete;
   result_folder& operator=(const result_folder&) = delete;
@@ -62,17 +69,27 @@ class result_folder {
   /// Where to write `file` of the run (inside the staging folder).
   std::filesystem::path path(const std::string& file) const { return staging_ / file; }
 
-  /// Makes the staged folder the target: one rename, after moving an existing target aside.
+  /// Makes the staged folder the target: one rename, after moving an existing target aside (with
+  /// --force; a target that appeared since the constructor's check is refused without it). If the
+  /// rename fails, the old target is put back and the exception goes on.
   void commit() {
     namespace fs = std::filesystem;
     std::error_code ec;
     fs::path aside;
     if (fs::exists(fs::symlink_status(target_, ec))) {
+      if (!replace_)
+        throw usage_error("--out " + target_.string() +
+                          ": appeared while this run was computing; add --force to replace it");
       aside = staging_;
       aside += ".old";
       fs::rename(target_, aside);
     }
-    fs::rename(staging_, target_);
+    try {
+      fs::rename(staging_, target_);
+    } catch (...) {
+      if (!aside.empty()) fs::rename(aside, target_, ec);
+      throw;
+    }
     if (!aside.empty()) fs::remove_all(aside, ec);
     done_ = true;
   }
@@ -86,6 +103,7 @@ class result_folder {
 
  private:
   std::filesystem::path target_, staging_;
+  bool replace_ = false;
   bool done_ = false;
 };
 

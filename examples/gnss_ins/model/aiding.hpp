@@ -14,6 +14,18 @@
 
 namespace gnss_ins::model {
 
+/// R of M independent components with standard deviations σ.
+template <int M>
+kf::matrix<M, M> independent_noise(const kf::vector<M>& sigma) {
+  return kf::vector<M>(sigma.array().square()).asDiagonal();
+}
+
+/// R of M independent components with the same standard deviation σ.
+template <int M>
+kf::matrix<M, M> isotropic_noise(double sigma) {
+  return sigma * sigma * kf::matrix<M, M>::Identity();
+}
+
 /// A GNSS fix's position: the antenna on the chart (n, e, u in m). The antenna sits at the lever
 /// arm l (body frame) from the IMU: p_ant = p + chart(C(q) l).
 template <int N = strapdown::N>
@@ -32,9 +44,7 @@ struct gnss_position {
     const earth::radii<T> r = earth::radii_at(chart.latitude(p[0]));
     return p + chart.displacement(kf::so3::rotate(q, kf::vector<3, T>(lever_arm.cast<T>())), p, r);
   }
-  kf::matrix<3, 3> R(const state&) const {
-    return kf::vector<3>(sigma.array().square()).asDiagonal();
-  }
+  kf::matrix<3, 3> R(const state&) const { return independent_noise(sigma); }
 };
 
 /// A GNSS velocity (NED, m/s) of the antenna: v_ant = v + C(q) (ω × l), ω = ω̃ − b_g, with ω̃ the
@@ -56,9 +66,7 @@ struct gnss_velocity {
     const V3 w = rate.cast<T>() - x.template segment<3>(layout::gyro_bias);
     return x.template segment<3>(layout::v) + kf::so3::rotate(q, cross(w, V3(lever_arm.cast<T>())));
   }
-  kf::matrix<3, 3> R(const state&) const {
-    return kf::vector<3>(sigma.array().square()).asDiagonal();
-  }
+  kf::matrix<3, 3> R(const state&) const { return independent_noise(sigma); }
 };
 
 /// The vehicle stands still: its velocity is zero, to σ (m/s) per axis.
@@ -72,7 +80,7 @@ struct zero_velocity {
   kf::vector<3, T> h(const kf::vector<N, T>& x) const {
     return x.template segment<3>(layout::v);
   }
-  kf::matrix<3, 3> R(const state&) const { return sigma * sigma * kf::matrix<3, 3>::Identity(); }
+  kf::matrix<3, 3> R(const state&) const { return isotropic_noise<3>(sigma); }
 };
 
 /// The vehicle stands still: the gyro's mean rate over the still window z measures its bias plus
@@ -90,7 +98,7 @@ struct zero_rate {
     const kf::vector<3, T> w_ie = earth::earth_rate(chart.latitude(T(x[layout::p])));
     return x.template segment<3>(layout::gyro_bias) + kf::so3::rotate(kf::so3::conjugate(q), w_ie);
   }
-  kf::matrix<3, 3> R(const state&) const { return sigma * sigma * kf::matrix<3, 3>::Identity(); }
+  kf::matrix<3, 3> R(const state&) const { return isotropic_noise<3>(sigma); }
 };
 
 /// A car does not slip sideways nor leave the road: its body-frame velocity C(q)ᵀ v has no right
@@ -109,7 +117,7 @@ struct non_holonomic {
         kf::so3::rotate(kf::so3::conjugate(q), kf::vector<3, T>(x.template segment<3>(layout::v)));
     return body.template tail<2>();
   }
-  kf::matrix<2, 2> R(const state&) const { return sigma * sigma * kf::matrix<2, 2>::Identity(); }
+  kf::matrix<2, 2> R(const state&) const { return isotropic_noise<2>(sigma); }
 };
 
 }  // namespace gnss_ins::model

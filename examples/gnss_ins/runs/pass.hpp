@@ -76,12 +76,13 @@ struct pass_options {
 
 /// The filter's output at one GNSS epoch (after that epoch's updates).
 struct epoch_state {
-  double t_s = 0;                                  // from the first epoch
-  std::size_t index = 0;                           // into recording::gnss
-  bool used = false;                               // the fix was fused
-  bool outage = false;                             // the epoch lies inside a simulated outage
-  kf::vector<3> antenna = kf::vector<3>::Zero();   // chart n, e, u of the antenna (m)
-  kf::vector<3> velocity = kf::vector<3>::Zero();  // NED (m/s)
+  double t_s = 0;                                       // from the first epoch
+  std::size_t index = 0;                                // into recording::gnss
+  bool used = false;                                    // the fix was fused
+  bool outage = false;                                  // the epoch lies inside a simulated outage
+  kf::vector<3> antenna = kf::vector<3>::Zero();        // chart n, e, u of the antenna (m)
+  kf::vector<3> antenna_prior = kf::vector<3>::Zero();  // the same before this epoch's fix
+  kf::vector<3> velocity = kf::vector<3>::Zero();       // NED (m/s)
   kf::matrix<3, 3> P_position = kf::matrix<3, 3>::Zero();  // chart n, e, u (m²)
   kf::vector<3> sigma_velocity = kf::vector<3>::Zero();
   kf::vector<3> euler = kf::vector<3>::Zero();  // roll, pitch, yaw (rad)
@@ -236,8 +237,10 @@ std::vector<kf::named_covariance<K>> split_by_group(const kf::matrix<K, K>& P) {
   for (int g = 0; g < groups; ++g)
     for (int i = 0; i < 3; ++i) order.indices()[3 * g + i] = error_groups[g].offset + i;
   const kf::matrix<K, K> reordered = order.transpose() * P * order;  // groups in budget order
-  const kf::matrix<K, K> L = reordered.llt().matrixL();
+  const Eigen::LLT<kf::matrix<K, K>> llt(reordered);
   std::vector<kf::named_covariance<K>> parts;
+  if (llt.info() != Eigen::Success) return parts;  // P not positive definite: no budget
+  const kf::matrix<K, K> L = llt.matrixL();
   for (int g = 0; g < groups; ++g) {
     const kf::matrix<K, 3> columns = L.template middleCols<3>(3 * g);
     kf::matrix<K, K> part = order * (columns * columns.transpose()) * order.transpose();
@@ -339,9 +342,14 @@ pass_result run_pass(const data::recording& r, const pass_options& o, const std:
   state x0 = state::Zero();
   x0.template segment<4>(q) = model::from_euler(roll, pitch, yaw);
   x0.template segment<3>(v) = kf::vector<3>(gnss[k].vn, gnss[k].ve, -gnss[k].vu);
-  x0.template segment<3>(p) =
-      chart.to_local(gnss[k].lat_deg, gnss[k].lon_deg, gnss[k].height_m) -
-      kf::so3::rotate(kf::vector<4>(x0.template segment<4>(q)), r.config.lever_arm);
+  {  // the IMU, the lever arm (body frame, rotated to NED and onto the chart) behind the antenna
+    const kf::vector<3> antenna =
+        chart.to_local(gnss[k].lat_deg, gnss[k].lon_deg, gnss[k].height_m);
+    const kf::vector<3> arm =
+        kf::so3::rotate(kf::vector<4>(x0.template segment<4>(q)), r.config.lever_arm);
+    x0.template segment<3>(p) =
+        antenna - chart.displacement(arm, antenna, earth::radii_at(chart.latitude(antenna[0])));
+  }
   covariance P0 = covariance::Zero();
   const double level_sigma = 2 * rad;  // the accelerometer biases tilt the levelling by ≤ 1.2°
   const double yaw_sigma = yaw_known ? o.course_sigma : std::numbers::pi / 2;
@@ -425,7 +433,8 @@ pass_result run_pass(const data::recording& r, const pass_options& o, const std:
     const double t_s = e.t - t_first;
     const bool withheld = detail::in_outage(o.outages, t_s);
     if (budgeted && o.budget && withheld && !budget) {  // an outage begins: from the filter's P
-      budget.emplace(detail::split_by_group(covariance(filter.P())));
+      auto parts = detail::split_by_group(covariance(filter.P()));
+      if (!parts.empty()) budget.emplace(parts);
       budget_start_s = t_s;
     }
     const bool usable = !withheld && (e.q == 1 || e.q == 2);
@@ -466,6 +475,7 @@ pass_result run_pass(const data::recording& r, const pass_options& o, const std:
     // The GNSS fix, unless withheld.
     kf::vector<3> z;
     const model::gnss_position<N> fix = detail::position_model<N>(r, chart, e, o, z);
+    const kf::vector<3> antenna_prior = fix.h(filter.x());
     bool used = false;
     if (usable) {
       const auto result = filter.update(fix, z);
@@ -524,6 +534,7 @@ pass_result run_pass(const data::recording& r, const pass_options& o, const std:
       budget.reset();
     }
     out.causal.push_back(detail::read_out(filter.x(), filter.P(), fix, t_s, k, used, withheld));
+    out.causal.back().antenna_prior = antenna_prior;
     if (pass) pass_index[k] = pass->size() - 1;
     if (o.progress && k % 64 == 0) o.progress(static_cast<double>(k) / static_cast<double>(last));
   }

@@ -29,7 +29,10 @@ struct score {
   std::vector<outage_score> outages;
   double median_end_horizontal_m = 0, max_end_horizontal_m = 0;
   double median_max_horizontal_m = 0;  // the median over the outages of the largest error in each
-  double rms_horizontal_outside_m = 0, rms_vertical_outside_m = 0;
+  double rms_horizontal_outside_m = 0, rms_vertical_outside_m = 0;  // after each epoch's fix
+  double rms_horizontal_outside_prior_m = 0;  // before it, the epoch before fused too: the
+                                              // prediction over one GNSS interval
+  int prior_epochs = 0;
   int outside_epochs = 0;
   int inside_3sigma = 0;
 };
@@ -83,6 +86,7 @@ inline score score_track(const std::vector<epoch_state>& track, const data::reco
   }
   std::vector<double> ends, maxima;
   for (const outage_score& os : sc.outages) {
+    if (os.epochs == 0) continue;  // no fixed epoch to score it by
     ends.push_back(os.end_horizontal_m);
     maxima.push_back(os.max_horizontal_m);
   }
@@ -90,18 +94,27 @@ inline score score_track(const std::vector<epoch_state>& track, const data::reco
   sc.median_end_horizontal_m = median(ends);
   sc.max_end_horizontal_m = ends.empty() ? 0 : *std::max_element(ends.begin(), ends.end());
 
-  double sum_h = 0, sum_v = 0;
-  for (const epoch_state& s : track) {
-    if (s.outage || r.gnss[s.index].q != 1) continue;
-    const position_error err = error_of(s, r.gnss[s.index], chart);
+  double sum_h = 0, sum_v = 0, sum_prior = 0;
+  for (std::size_t i = 0; i < track.size(); ++i) {
+    const epoch_state& s = track[i];
+    const data::gnss_epoch& e = r.gnss[s.index];
+    if (s.outage || e.q != 1) continue;
+    const position_error err = error_of(s, e, chart);
     sum_h += err.horizontal * err.horizontal;
     sum_v += err.vertical * err.vertical;
     ++sc.outside_epochs;
+    if (i > 0 && track[i - 1].used && s.used) {  // one GNSS interval since the last fix
+      const kf::vector<3> d = s.antenna_prior - chart.to_local(e.lat_deg, e.lon_deg, e.height_m);
+      sum_prior += d.head<2>().squaredNorm();
+      ++sc.prior_epochs;
+    }
   }
   if (sc.outside_epochs > 0) {
     sc.rms_horizontal_outside_m = std::sqrt(sum_h / sc.outside_epochs);
     sc.rms_vertical_outside_m = std::sqrt(sum_v / sc.outside_epochs);
   }
+  if (sc.prior_epochs > 0)
+    sc.rms_horizontal_outside_prior_m = std::sqrt(sum_prior / sc.prior_epochs);
   return sc;
 }
 
