@@ -38,7 +38,9 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter  # noqa: E402
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "common"))
+from plot_style import finish, legend_right, plain_log_ticks  # noqa: E402
 
 G = 9.80665  # m/s² per g
 RADPS_TO_DEGPH = 180.0 / math.pi * 3600.0
@@ -82,25 +84,6 @@ def windows_from(track):
 def shade_outages(ax, windows):
     for k, (a, b) in enumerate(windows):
         ax.axvspan(a, b, color=OUTAGE_COLOUR, lw=0, zorder=0, label="GNSS outage" if k == 0 else None)
-
-
-def legend_right(ax, **kw):
-    """The legend outside the axes, on the right, so that it never hides a curve."""
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0, **kw)
-
-
-def plain_log_ticks(ax):
-    """Log y axis labelled 0.01, 0.02, 0.05, 0.1 … instead of powers of ten."""
-    ax.yaxis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0), numticks=30))
-    ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: "%g" % v))
-    ax.yaxis.set_minor_formatter(NullFormatter())
-
-
-def finish(fig, path, dpi):
-    fig.tight_layout()
-    fig.savefig(path, dpi=dpi, pil_kwargs={"optimize": True})
-    plt.close(fig)
-    print("wrote", path)
 
 
 def fig_map(runs, windows, out, dpi):

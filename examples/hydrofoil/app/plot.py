@@ -27,7 +27,10 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter  # noqa: E402
+from matplotlib.ticker import FuncFormatter  # noqa: E402
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "common"))
+from plot_style import finish, legend_right, plain_log_ticks  # noqa: E402
 
 REQ = {"trim": 0.5, "height": 0.1, "aoa": 0.5}  # the article's requirements, 1 sigma at cruise
 FILTERS = ["article", "ekf", "ukf", "sr-ekf", "sr-ukf"]
@@ -71,25 +74,6 @@ def shade_manoeuvres(ax, ts):
                 ax.axvspan(start, t[i - 1], color=colour, zorder=0, lw=0,
                            label=label if first else None)
                 start, first = None, False
-
-
-def legend_right(ax, **kw):
-    """The legend outside the axes, on the right, so that it never hides a curve."""
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0, **kw)
-
-
-def plain_log_ticks(ax):
-    """Log y axis labelled 0.01, 0.02, 0.05, 0.1 … instead of powers of ten."""
-    ax.yaxis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0), numticks=30))
-    ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: "%g" % v))
-    ax.yaxis.set_minor_formatter(NullFormatter())
-
-
-def finish(fig, path, dpi):
-    fig.tight_layout()
-    fig.savefig(path, dpi=dpi, pil_kwargs={"optimize": True})
-    plt.close(fig)
-    print("wrote", path)
 
 
 def timeseries(folder, filt):
