@@ -129,10 +129,46 @@ inline recording load(const std::filesystem::path& dir, const setup& config) {
   return r;
 }
 
+/// The window (t − W, t] of IMU samples: whether it looks still (still_detector), and the
+/// gyro's mean and standard deviation over it. `first` is where the previous window began (times
+/// never go backwards); it is moved to this one's start.
+struct still_window {
+  bool still = false;
+  kf::vector<3> mean_rate = kf::vector<3>::Zero();
+  kf::vector<3> std_rate = kf::vector<3>::Zero();
+  kf::vector<3> mean_force = kf::vector<3>::Zero();
+};
+
+inline still_window look_still(const std::vector<imu_reading>& imu, double t,
+                               const still_detector& detector, std::size_t& first) {
+  while (first < imu.size() && imu[first].t <= t - detector.window_s) ++first;
+  still_window w;
+  std::size_t n = 0;
+  double max_rate = 0, sum_f = 0, sum_f2 = 0;
+  kf::vector<3> sum_w2 = kf::vector<3>::Zero();
+  for (std::size_t i = first; i < imu.size() && imu[i].t <= t; ++i, ++n) {
+    max_rate = std::max(max_rate, imu[i].rate.norm());
+    const double f = imu[i].force.norm();
+    sum_f += f;
+    sum_f2 += f * f;
+    w.mean_rate += imu[i].rate;
+    sum_w2 += imu[i].rate.cwiseAbs2();
+    w.mean_force += imu[i].force;
+  }
+  if (n < 10) return w;  // too few samples to tell
+  const double dn = static_cast<double>(n);
+  w.mean_rate /= dn;
+  w.mean_force /= dn;
+  w.std_rate = (sum_w2 / dn - w.mean_rate.cwiseAbs2()).cwiseMax(0.0).cwiseSqrt();
+  const double std_f = std::sqrt(std::max(0.0, sum_f2 / dn - (sum_f / dn) * (sum_f / dn)));
+  w.still = max_rate < detector.max_rate && std_f < detector.max_force_std;
+  return w;
+}
+
 /// The white noise the IMU shows while the vehicle stands still at the start of the recording
 /// (its engine running, or the hand that holds it): the standard deviation of each axis over the
-/// samples up to the first one that is not still (the detector's thresholds, checked every
-/// `window_s` / 4), as a density σ / √B for the recording's low-pass bandwidth B, root mean
+/// samples up to the first one whose window does not look still (look_still, checked at every
+/// sample), as a density σ / √B for the recording's low-pass bandwidth B, root mean
 /// square over the three axes. `span_s` says how long the still start lasted (0 if the recording
 /// starts moving: then the densities are 0 and the card's stand).
 struct still_noise {
@@ -144,23 +180,12 @@ inline still_noise measure_still_noise(const std::vector<imu_reading>& imu,
                                        const still_detector& detector, double bandwidth_hz) {
   still_noise out;
   if (imu.empty()) return out;
-  // The still start ends where a window's largest rate or its force-norm spread exceeds the
-  // detector's thresholds.
+  // The still start ends at the first window that does not look still.
   std::size_t end = 0;
   const double t0 = imu.front().t;
   for (std::size_t first = 0, i = 0; i < imu.size(); ++i) {
-    while (imu[first].t <= imu[i].t - detector.window_s) ++first;
     if (imu[i].t - t0 < detector.window_s) continue;
-    double max_rate = 0, sum = 0, sum2 = 0;
-    for (std::size_t j = first; j <= i; ++j) {
-      max_rate = std::max(max_rate, imu[j].rate.norm());
-      const double f = imu[j].force.norm();
-      sum += f;
-      sum2 += f * f;
-    }
-    const double n = static_cast<double>(i - first + 1);
-    const double spread = std::sqrt(std::max(0.0, sum2 / n - (sum / n) * (sum / n)));
-    if (max_rate >= detector.max_rate || spread >= detector.max_force_std) break;
+    if (!look_still(imu, imu[i].t, detector, first).still) break;
     end = i + 1;
   }
   if (end < 10) return out;

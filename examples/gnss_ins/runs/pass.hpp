@@ -157,41 +157,6 @@ class imu_track {
   std::size_t next_ = 0;
 };
 
-/// The window (t − W, t] of IMU samples: whether it looks still (data::still_detector), and the
-/// gyro's mean and standard deviation over it.
-struct still_window {
-  bool still = false;
-  kf::vector<3> mean_rate = kf::vector<3>::Zero();
-  kf::vector<3> std_rate = kf::vector<3>::Zero();
-  kf::vector<3> mean_force = kf::vector<3>::Zero();
-};
-
-inline still_window look_still(const std::vector<data::imu_reading>& imu, double t,
-                               const data::still_detector& detector, std::size_t& first) {
-  while (first < imu.size() && imu[first].t <= t - detector.window_s) ++first;
-  still_window w;
-  std::size_t n = 0;
-  double max_rate = 0, sum_f = 0, sum_f2 = 0;
-  kf::vector<3> sum_w2 = kf::vector<3>::Zero();
-  for (std::size_t i = first; i < imu.size() && imu[i].t <= t; ++i, ++n) {
-    max_rate = std::max(max_rate, imu[i].rate.norm());
-    const double f = imu[i].force.norm();
-    sum_f += f;
-    sum_f2 += f * f;
-    w.mean_rate += imu[i].rate;
-    sum_w2 += imu[i].rate.cwiseAbs2();
-    w.mean_force += imu[i].force;
-  }
-  if (n < 10) return w;  // too few samples to tell
-  const double dn = static_cast<double>(n);
-  w.mean_rate /= dn;
-  w.mean_force /= dn;
-  w.std_rate = (sum_w2 / dn - w.mean_rate.cwiseAbs2()).cwiseMax(0.0).cwiseSqrt();
-  const double std_f = std::sqrt(std::max(0.0, sum_f2 / dn - (sum_f / dn) * (sum_f / dn)));
-  w.still = max_rate < detector.max_rate && std_f < detector.max_force_std;
-  return w;
-}
-
 inline bool in_outage(const std::vector<outage>& outages, double t_s) {
   for (const outage& o : outages)
     if (t_s >= o.start_s - 1e-6 && t_s <= o.end_s + 1e-6) return true;
@@ -321,8 +286,7 @@ pass_result run_pass(const data::recording& r, const pass_options& o, const std:
   // Levelling: roll and pitch from the mean specific force over the window (at rest it is the
   // reaction to gravity, −g along the body's down axis); the yaw from the course if moving.
   std::size_t window_first = 0;
-  const detail::still_window w0 =
-      detail::look_still(r.imu, gnss[k].t, r.config.still, window_first);
+  const data::still_window w0 = data::look_still(r.imu, gnss[k].t, r.config.still, window_first);
   const kf::vector<3> f0 = w0.mean_force;
   const double roll = std::atan2(-f0[1], -f0[2]);
   const double pitch = std::atan2(f0[0], std::hypot(f0[1], f0[2]));
@@ -458,7 +422,7 @@ pass_result run_pass(const data::recording& r, const pass_options& o, const std:
     const kf::vector<3> rate_now = u_now.template tail<3>();
 
     // Stops: zero velocity and zero rate.
-    const detail::still_window still = detail::look_still(r.imu, e.t, r.config.still, window_first);
+    const data::still_window still = data::look_still(r.imu, e.t, r.config.still, window_first);
     if (still.still) {
       gated_update("zero_velocity", model::zero_velocity<N>{o.zero_velocity_sigma},
                    kf::vector<3>::Zero().eval());
