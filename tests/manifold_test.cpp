@@ -498,3 +498,87 @@ TEST_CASE_TEMPLATE(
     CHECK(rms_vector > 10 * rms);
   }
 }
+
+TEST_CASE(
+    "on the quaternion AHRS, the error budget run along kf::ekf's trajectory totals the EKF's P "
+    "at every step, and its sources sum to it") {
+  const quaternion_ahrs model;
+  const kf::matrix<6, 6> P0 = start_covariance(0.2);
+  kf::ekf filter{model, start_state(), P0};
+  // The sources: P0 split into its attitude and bias blocks, the model's Q into its angle and
+  // bias random walks, and the two sensors.
+  kf::matrix<6, 6> attitude = kf::matrix<6, 6>::Zero(), bias = kf::matrix<6, 6>::Zero();
+  attitude.topLeftCorner<3, 3>() = P0.topLeftCorner<3, 3>();
+  bias.bottomRightCorner<3, 3>() = P0.bottomRightCorner<3, 3>();
+  kf::error_budget<6> budget({{"initial attitude", attitude}, {"initial gyro bias", bias}});
+  rotating_body body;
+  body.q = kf::so3::exp(kf::vector<3>{0.1, -0.15, 0.08});
+  kf::random_generator rng(11);
+  // The budget's total and the EKF's P are the same recursion (F P Fᵀ + Q, then the Joseph form
+  // with the optimal gain) from the same F, H and R, the budget linearising through the model's ⊞
+  // at the EKF's prior x; they differ by rounding in the order of the products only. The same
+  // 1e-9 relative as the hand-written MEKF above.
+  constexpr double rel_tol = 1e-9;
+  for (int k = 1; k <= 500; ++k) {
+    const kf::vector<3> gyro = body.step(model, rng);
+    const kf::matrix<6, 6> Q = model.Q(filter.x(), gyro, body.dt);
+    kf::matrix<6, 6> angle_walk = kf::matrix<6, 6>::Zero(), bias_walk = kf::matrix<6, 6>::Zero();
+    angle_walk.topLeftCorner<3, 3>() = Q.topLeftCorner<3, 3>();
+    bias_walk.bottomRightCorner<3, 3>() = Q.bottomRightCorner<3, 3>();
+    budget.predict(model, filter.x(), gyro, body.dt,
+                   {{"angle random walk", angle_walk}, {"bias random walk", bias_walk}});
+    REQUIRE(filter.predict(gyro, body.dt));
+    if (k % steps_per_fix == 0) {
+      (void)budget.update("accelerometer", model, accelerometer, filter.x());
+      REQUIRE(filter.update(accelerometer, body.sense(accelerometer, rng)));
+      (void)budget.update("magnetometer", model, magnetometer, filter.x());
+      REQUIRE(filter.update(magnetometer, body.sense(magnetometer, rng)));
+    }
+    CAPTURE(k);
+    REQUIRE(near(budget.total(), filter.P(), 0, rel_tol));
+    REQUIRE(near(budget.sum_of_sources(), budget.total(), 0, rel_tol));
+  }
+  // Whose the attitude's uncertainty is after 5 s: every source present, the shares summing to 1.
+  kf::matrix<3, 6> C = kf::matrix<3, 6>::Zero();
+  C.leftCols<3>().setIdentity();
+  const auto table = budget.table(C);
+  REQUIRE(table.rows.size() == 6);
+  for (int axis = 0; axis < 3; ++axis) {
+    double share = 0;
+    for (std::size_t r = 0; r < table.rows.size(); ++r) share += table.share(r, axis);
+    CHECK(share == doctest::Approx(1).epsilon(1e-12));  // a sum of 6 ratios: rounding only
+  }
+}
+
+TEST_CASE(
+    "on the quaternion AHRS at rest and level, the accelerometer leaves the heading and the "
+    "vertical gyro bias unobservable, and the magnetometer makes the error fully observable") {
+  const quaternion_ahrs model;
+  const kf::vector<7> level = start_state();  // identity attitude, no bias
+  const kf::vector<3> no_rate = kf::vector<3>::Zero();
+  kf::observability_window<6> accelerometer_only, both;
+  for (int k = 0; k < 200; ++k) {  // 2 s at 100 Hz, a fix every tenth step
+    if (k > 0) {
+      accelerometer_only.propagate(model, level, no_rate, 0.01);
+      both.propagate(model, level, no_rate, 0.01);
+    }
+    if (k % steps_per_fix == 0) {
+      accelerometer_only.observe(model, accelerometer, level);
+      both.observe(model, accelerometer, level);
+      both.observe(model, magnetometer, level);
+    }
+  }
+  // Gravity is seen through [u]× δθ with u vertical: δθ_z never shows; the bias enters through
+  // δθ' = δθ − δb dt, so δb_x and δb_y show as a tilt drift and δb_z does not. The error is
+  // (δθ, δb) in the body frame, which is the world frame at the identity attitude.
+  const auto seen = accelerometer_only.analyse();
+  CHECK(seen.rank == 4);
+  const Eigen::Matrix<double, 6, Eigen::Dynamic> unseen = seen.unobservable_directions();
+  REQUIRE(unseen.cols() == 2);
+  for (int j = 0; j < 2; ++j) {
+    CAPTURE(j);
+    // Each unobservable direction lies in span{δθ_z, δb_z}: the rest of it is rounding.
+    CHECK(std::hypot(unseen(2, j), unseen(5, j)) == doctest::Approx(1).epsilon(1e-12));
+  }
+  CHECK(both.analyse().full_rank());
+}

@@ -11,6 +11,11 @@
 // only its own Qⱼ or K R Kᵀ — and the shares sum to the total exactly (to rounding). The total is
 // propagated alongside on its own and gives the optimal gains, so on a linear model it is the
 // Kalman filter's P; a gain can also be given, to budget a suboptimal filter.
+//
+// On a manifold (a model that declares a `tangent`) the budget is over the K-dimensional error,
+// as the filters' P is: error_budget<K>, with the models linearised at the stored state x the way
+// the EKFs linearise them, F = ∂[f(x ⊞ δ) ⊟ f(x)]/∂δ and H = ∂h(x ⊞ δ)/∂δ at δ = 0. Run along
+// an EKF's own trajectory (its prior x at each step), the total is then that EKF's P.
 #pragma once
 
 #include <Eigen/Cholesky>
@@ -33,16 +38,20 @@
 namespace kf {
 
 namespace detail {
-/// The kf models an error budget linearises: a process model (without or with input) or a
-/// measurement model on the budget's state type.
-template <class M, class State>
-concept budget_process =
-    declares_state<M> && std::same_as<state_of<M>, State> && !declares_input<M>;
-template <class M, class State>
-concept budget_process_with_input =
-    declares_state<M> && std::same_as<state_of<M>, State> && declares_input<M>;
-template <class M, class State>
-concept budget_measurement = declares_state<M> && std::same_as<state_of<M>, State>;
+/// The kf models an error budget of K errors linearises: a process model (without or with input)
+/// whose error space has K dimensions (its state on a vector space, its tangent on a manifold),
+/// and a measurement model on that process's state. A vector-space measurement model may come
+/// alone: its state is then the budget's.
+template <class M, int K, class Scalar>
+concept budget_process = declares_state<M> && tangent_dim<M>
+== K&& std::same_as<scalar_of<state_of<M>>, Scalar> && !declares_input<M>;
+template <class M, int K, class Scalar>
+concept budget_process_with_input = declares_state<M> && tangent_dim<M>
+== K&& std::same_as<scalar_of<state_of<M>>, Scalar>&& declares_input<M>;
+template <class P, class M, int K, class Scalar>
+concept budget_measurement_of = declares_state<P> && tangent_dim<P>
+== K&& std::same_as<scalar_of<state_of<P>>, Scalar>&& declares_state<M>&& declares_measurement<M>&&
+        std::same_as<state_of<M>, state_of<P>>;
 }  // namespace detail
 
 /// A named covariance: one part of P0 or one block of process noise.
@@ -99,6 +108,8 @@ template <int N, class Scalar = double>
 class error_budget {
  public:
   using covariance = matrix<N, N, Scalar>;
+  /// The error vector the budget's covariances are over: the state of a vector-space model, the
+  /// tangent (N = K) of a model on a manifold.
   using state = vector<N, Scalar>;
 
   /// One source and its share of the covariance so far.
@@ -154,21 +165,38 @@ class error_budget {
   }
 
   /// The time update of a process model without input linearised at x over dt: F = ∂f/∂x (own
-  /// or automatic) and the model's whole Q(x, dt) as the source `noise_name`.
+  /// or automatic; on a manifold F = ∂[f(x ⊞ δ) ⊟ f(x)]/∂δ at δ = 0, x the stored state) and the
+  /// model's whole Q(x, dt) as the source `noise_name`.
   template <class Process>
-  requires detail::budget_process<Process, state>
-  void predict(const Process& model, const state& x, Scalar dt, std::string_view noise_name) {
-    predict(detail::linearize_f(model, x, no_input{}, dt).F,
-            {{std::string(noise_name), detail::call_Q(model, x, no_input{}, dt)}});
+  requires detail::budget_process<Process, N, Scalar>
+  void predict(const Process& model, const state_of<Process>& x, Scalar dt,
+               std::string_view noise_name) {
+    predict(model, x, dt, {{std::string(noise_name), detail::call_Q(model, x, no_input{}, dt)}});
   }
 
-  /// The same for a process model with input u.
+  /// The same with the process noise given as named blocks (the model's Q split by source, their
+  /// sum Q): F from the model, each block a source as in predict(F, noise).
   template <class Process>
-  requires detail::budget_process_with_input<Process, state>
-  void predict(const Process& model, const state& x, const input_of<Process>& u, Scalar dt,
-               std::string_view noise_name) {
-    predict(detail::linearize_f(model, x, u, dt).F,
-            {{std::string(noise_name), detail::call_Q(model, x, u, dt)}});
+  requires detail::budget_process<Process, N, Scalar>
+  void predict(const Process& model, const state_of<Process>& x, Scalar dt,
+               const std::vector<named_covariance<N, Scalar>>& noise) {
+    predict(detail::linearize_f(model, x, no_input{}, dt).F, noise);
+  }
+
+  /// The time update of a process model with input u, its whole Q(x, u, dt) as one source.
+  template <class Process>
+  requires detail::budget_process_with_input<Process, N, Scalar>
+  void predict(const Process& model, const state_of<Process>& x, const input_of<Process>& u,
+               Scalar dt, std::string_view noise_name) {
+    predict(model, x, u, dt, {{std::string(noise_name), detail::call_Q(model, x, u, dt)}});
+  }
+
+  /// The same with the process noise given as named blocks.
+  template <class Process>
+  requires detail::budget_process_with_input<Process, N, Scalar>
+  void predict(const Process& model, const state_of<Process>& x, const input_of<Process>& u,
+               Scalar dt, const std::vector<named_covariance<N, Scalar>>& noise) {
+    predict(detail::linearize_f(model, x, u, dt).F, noise);
   }
 
   /// The measurement update of `sensor` (H, R) with the optimal gain K = P Hᵀ (H P Hᵀ + R)⁻¹ of
@@ -206,12 +234,28 @@ class error_budget {
     apply_update(sensor, H, R, K);
   }
 
-  /// The optimal-gain update of a kf measurement model linearised at x: H(x) (own or automatic)
-  /// and R(x). Returns the gain, a kf::matrix<N, M>.
+  /// The optimal-gain update of a kf measurement model on a vector space, linearised at x: H(x)
+  /// (own or automatic) and R(x). Returns the gain, a kf::matrix<N, M>. On a manifold the
+  /// process model gives ⊞: use update(sensor, process, model, x).
   template <class Measurement>
-  requires detail::budget_measurement<Measurement, state>
-  auto update(std::string_view sensor, const Measurement& model, const state& x) {
-    return update(sensor, detail::linearize_h(model, x).H, model.R(x));
+  requires declares_state<Measurement> && declares_measurement<Measurement>
+  auto update(std::string_view sensor, const Measurement& model, const state_of<Measurement>& x) {
+    static_assert(std::same_as<state_of<Measurement>, state>,
+                  "kf::error_budget::update(sensor, model, x): the measurement model's state is "
+                  "not the budget's error vector (a state on a manifold?); pass the process "
+                  "model too, update(sensor, process, model, x), so that H = ∂h(x ⊞ δ)/∂δ");
+    if constexpr (std::same_as<state_of<Measurement>, state>)  // (no second error after the first)
+      return update(sensor, detail::linearize_h(model, x).H, model.R(x));
+  }
+
+  /// The optimal-gain update of a measurement model on the state of `process`, linearised at the
+  /// stored state x: H = ∂h(x ⊞ δ)/∂δ at δ = 0 (M × K, the model's own H if it has one of that
+  /// shape) with ⊞ the process's, and R(x). On a vector space it equals update(sensor, model, x).
+  template <class Process, class Measurement>
+  requires detail::budget_measurement_of<Process, Measurement, N, Scalar>
+  auto update(std::string_view sensor, const Process& process, const Measurement& model,
+              const state_of<Process>& x) {
+    return update(sensor, detail::linearize_h(process, model, x).H, model.R(x));
   }
 
   /// The total covariance, propagated on its own (the filter's P on a linear model).

@@ -26,20 +26,21 @@
 namespace kf {
 
 namespace detail {
-/// The kf models an observability window linearises: a process model (without or with input) or
-/// a measurement model on the window's state type.
-template <class M, class State>
-concept gramian_process =
-    declares_state<M> && std::same_as<state_of<M>, State> && !declares_input<M>;
-template <class M, class State>
-concept gramian_process_with_input =
-    declares_state<M> && std::same_as<state_of<M>, State> && declares_input<M>;
-template <class M, class State>
-concept gramian_measurement = declares_state<M> && std::same_as<state_of<M>, State>;
+/// The kf models an observability window over K errors linearises: a process model (without or
+/// with input) whose error space has K dimensions (its state, or its tangent on a manifold), and
+/// a measurement model on that process's state. A vector-space measurement model may come alone.
+template <class M, int K, class Scalar>
+concept gramian_process = declares_state<M> && tangent_dim<M>
+== K&& std::same_as<scalar_of<state_of<M>>, Scalar> && !declares_input<M>;
+template <class M, int K, class Scalar>
+concept gramian_process_with_input = declares_state<M> && tangent_dim<M>
+== K&& std::same_as<scalar_of<state_of<M>>, Scalar>&& declares_input<M>;
+template <class P, class M>
+concept gramian_measurement_of = declares_state<P> && declares_state<M> &&
+    declares_measurement<M> && std::same_as<state_of<M>, state_of<P>>;
 /// A process model without input and a measurement model on the same state.
 template <class P, class M>
-concept gramian_pair =
-    declares_state<P> && gramian_measurement<M, state_of<P>> && !declares_input<P>;
+concept gramian_pair = gramian_measurement_of<P, M> && !declares_input<P>;
 }  // namespace detail
 
 /// The variance ratio P_ii(t_k)/P_ii(t_0) of every stored covariance: element k of the result
@@ -186,11 +187,14 @@ observability_analysis<N, Scalar> analyse_observability(
 /// window's start. W is the information the window's measurements carry about the state at its
 /// start (with no process noise); a direction v with vᵀ W v = 0 is not observable over it.
 /// Transitions and measurements come in any interleaving, as the filter meets them, given as
-/// matrices or as kf models linearised along a trajectory (stored estimates, or the truth).
+/// matrices or as kf models linearised along a trajectory (stored estimates, or the truth). On a
+/// manifold the window is over the K-dimensional error at its start, the models linearised as
+/// the EKFs do: F = ∂[f(x ⊞ δ) ⊟ f(x)]/∂δ, H = ∂h(x ⊞ δ)/∂δ at δ = 0, x the stored state.
 template <int N, class Scalar = double>
 class observability_window {
  public:
   using covariance = matrix<N, N, Scalar>;
+  /// The error vector: the state of a vector-space model, the tangent of one on a manifold.
   using state = vector<N, Scalar>;
 
   /// Advances the window by a transition F (Φ ← F Φ). Throws std::invalid_argument if F is not
@@ -202,17 +206,19 @@ class observability_window {
   }
 
   /// Advances by the process model's Jacobian F = ∂f/∂x at x over dt (its own F, or automatic
-  /// differentiation of a template f), for a model without input.
+  /// differentiation of a template f; on a manifold ∂[f(x ⊞ δ) ⊟ f(x)]/∂δ), for a model without
+  /// input.
   template <class Process>
-  requires detail::gramian_process<Process, state>
-  void propagate(const Process& model, const state& x, Scalar dt) {
+  requires detail::gramian_process<Process, N, Scalar>
+  void propagate(const Process& model, const state_of<Process>& x, Scalar dt) {
     propagate(detail::linearize_f(model, x, no_input{}, dt).F);
   }
 
   /// The same for a model that declares an input u.
   template <class Process>
-  requires detail::gramian_process_with_input<Process, state>
-  void propagate(const Process& model, const state& x, const input_of<Process>& u, Scalar dt) {
+  requires detail::gramian_process_with_input<Process, N, Scalar>
+  void propagate(const Process& model, const state_of<Process>& x, const input_of<Process>& u,
+                 Scalar dt) {
     propagate(detail::linearize_f(model, x, u, dt).F);
   }
 
@@ -233,12 +239,26 @@ class observability_window {
     ++measurements_;
   }
 
-  /// Adds a measurement of a kf measurement model linearised at x: its H(x) (own or automatic)
-  /// and R(x).
+  /// Adds a measurement of a kf measurement model on a vector space linearised at x: its H(x) (own
+  /// or automatic) and R(x). On a manifold the process gives ⊞: observe(process, model, x).
   template <class Measurement>
-  requires detail::gramian_measurement<Measurement, state>
-  void observe(const Measurement& model, const state& x) {
-    observe(detail::linearize_h(model, x).H, model.R(x));
+  requires declares_state<Measurement> && declares_measurement<Measurement>
+  void observe(const Measurement& model, const state_of<Measurement>& x) {
+    static_assert(std::same_as<state_of<Measurement>, state>,
+                  "kf::observability_window::observe(model, x): the measurement model's state is "
+                  "not the window's error vector (a state on a manifold?); pass the process "
+                  "model too, observe(process, model, x), so that H = ∂h(x ⊞ δ)/∂δ");
+    if constexpr (std::same_as<state_of<Measurement>, state>)  // (no second error after the first)
+      observe(detail::linearize_h(model, x).H, model.R(x));
+  }
+
+  /// Adds a measurement of a model on the state of `process`, linearised at the stored state x:
+  /// H = ∂h(x ⊞ δ)/∂δ at δ = 0 with the process's ⊞ (or the model's own M × K H), and R(x).
+  template <class Process, class Measurement>
+  requires detail::gramian_measurement_of<Process, Measurement> &&
+      (tangent_dim<Process> == N) void observe(const Process& process, const Measurement& model,
+                                               const state_of<Process>& x) {
+    observe(detail::linearize_h(process, model, x).H, model.R(x));
   }
 
   const covariance& gramian() const noexcept { return W_; }
@@ -278,20 +298,21 @@ matrix<N, N, Scalar> observability_gramian(const std::vector<matrix<N, N, Scalar
 }
 
 /// The Gramian of one sensor measuring at every point of a trajectory x₀ … x_{K−1} spaced by dt,
-/// the models linearised along it: Fₖ = ∂f/∂x at xₖ, Hₖ = ∂h/∂x at xₖ, Rₖ = R(xₖ). For a process
-/// model without input.
+/// the models linearised along it: Fₖ = ∂f/∂x at xₖ, Hₖ = ∂h/∂x at xₖ, Rₖ = R(xₖ) (on a manifold
+/// the derivatives are with respect to the error δ at xₖ ⊞ δ, and the Gramian is K × K). For a
+/// process model without input.
 template <class Process, class Measurement>
 requires detail::gramian_pair<Process, Measurement>
 auto observability_gramian(const Process& process, const Measurement& sensor,
                            const std::vector<state_of<Process>>& trajectory,
                            scalar_of<state_of<Process>> dt)
-    -> matrix<state_dim<Process>, state_dim<Process>, scalar_of<state_of<Process>>> {
+    -> matrix<tangent_dim<Process>, tangent_dim<Process>, scalar_of<state_of<Process>>> {
   if (trajectory.empty())
     throw std::invalid_argument("kf::observability_gramian: the trajectory is empty");
-  observability_window<state_dim<Process>, scalar_of<state_of<Process>>> window;
+  observability_window<tangent_dim<Process>, scalar_of<state_of<Process>>> window;
   for (std::size_t k = 0; k < trajectory.size(); ++k) {
     if (k > 0) window.propagate(process, trajectory[k - 1], dt);
-    window.observe(sensor, trajectory[k]);
+    window.observe(process, sensor, trajectory[k]);
   }
   return window.gramian();
 }

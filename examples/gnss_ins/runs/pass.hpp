@@ -357,8 +357,7 @@ pass_result run_pass(const data::recording& r, const pass_options& o, const std:
     if constexpr (budgeted) {
       if (budget) {
         const state& x = filter.x();
-        budget->predict(kf::detail::linearize_f(filter.model(), x, u, dt).F,
-                        detail::split_noise(filter.model().Q(x, u, dt)));
+        budget->predict(filter.model(), x, u, dt, detail::split_noise(filter.model().Q(x, u, dt)));
       }
     }
     const kf::predict_result pr = filter.predict(u, dt);
@@ -382,9 +381,7 @@ pass_result run_pass(const data::recording& r, const pass_options& o, const std:
     constexpr int M = std::decay_t<decltype(z)>::RowsAtCompileTime;
     const bool ok = result && result.nis <= kf::chi_square_quantile(o.pseudo_gate, M);
     if constexpr (budgeted) {
-      if (ok && budget)
-        (void)budget->update(kind, kf::detail::linearize_h(filter.model(), m, filter.x()).H,
-                             m.R(filter.x()));
+      if (ok && budget) (void)budget->update(kind, filter.model(), m, filter.x());
     }
     if (ok) filter = std::move(trial);
     count(kind, ok);
