@@ -1,4 +1,4 @@
-// expect: the measurement model's state is not the budget's error vector \(a state on a manifold\?\); pass the process model too
+// expect: not the budget's error vector \(a state on a manifold\?\); pass the process model too
 // An error budget over a 6-dimensional error, asked to linearise a measurement of the 7-number
 // quaternion AHRS state without the process model that knows its ⊞: one message, naming the
 // overload to call instead.
