@@ -337,7 +337,7 @@ struct start {
   kf::matrix<2, 2> P0;
   kf::filter_options options;
   kf::merwe_scaled scheme;
-  kf::sr_update_form form = kf::sr_update_form::joseph;
+  kf::sr_update_form form = kf::sr_update_form::joint;
   bool options_valid = true;
   bool scheme_valid = true;
   bool form_valid = true;
@@ -365,12 +365,14 @@ struct start {
     if (flags & 2) options.gate_probability = in.real();
     if (flags & 4) options.min_innovation_rcond = in.real();
     if (flags & 8) form = kf::sr_update_form::downdate;
+    if (flags & 64) form = kf::sr_update_form::joseph;
     if (flags & 16) {
-      form = static_cast<kf::sr_update_form>(2 + (in.byte() & 7));
+      form = static_cast<kf::sr_update_form>(3 + (in.byte() & 7));
       form_valid = false;
     }
     if (flags & 32) scheme = kf::merwe_scaled{in.real(), in.real(), in.real()};
-    const double g = options.gate_probability, rc = options.min_innovation_rcond;
+    const double g = options.gate_probability,
+                 rc = kf::detail::min_innovation_rcond<double>(options);
     options_valid = (g == 0 || (g > 0 && g < 1)) && (rc >= 0 && rc < 1);
     // In range, and with weights that are finite numbers: α²(N + κ) may underflow (α = 1e-200)
     // or be so small that 1/(α²(N + κ)) overflows.
@@ -437,7 +439,7 @@ void check_state(const Filter& f) {
 void check_rejection_reason(kf::status s, const kf::filter_options& o) {
   require(kf::to_string(s) != "unknown");
   if (s == kf::status::gated) require(o.gate_probability > 0);
-  if (s == kf::status::ill_conditioned) require(o.min_innovation_rcond > 0);
+  if (s == kf::status::ill_conditioned) require(kf::detail::min_innovation_rcond<double>(o) > 0);
 }
 
 template <class Filter, class Input>
@@ -553,7 +555,8 @@ void run_filter(const char* name, const System& system, const start& s, const by
     trace_values("x0", s.x0);
     trace_values("P0", s.P0);
     std::fprintf(stderr, " gate %.17g sequential %d rcond %.17g\n", s.options.gate_probability,
-                 s.options.sequential_updates ? 1 : 0, s.options.min_innovation_rcond);
+                 s.options.sequential_updates ? 1 : 0,
+                 kf::detail::min_innovation_rcond<double>(s.options));
   }
   std::optional<Filter> filter;
   try {

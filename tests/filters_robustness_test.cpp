@@ -2,12 +2,15 @@
 // Every variant on the Dyer–McReynolds ill-conditioned update; the bad-input matrix of
 // docs/robustness.md (a typed status that leaves x and P bitwise unchanged, errors at
 // construction); reset; the NIS gate; sequential scalar updates.
+#include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <initializer_list>
 #include <iterator>
 #include <kf/kf.hpp>
 #include <limits>
 #include <numbers>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <type_traits>
@@ -99,6 +102,127 @@ TEST_CASE_TEMPLATE(
 }
 
 // ---------------------------------------------------------------------------------------------
+// One state measured twice in one update, H = [[1, 0, 0], [1, 0, 0]], R = r I, with r far below
+// the prior: the innovation covariance [[P₀₀ + r, P₀₀], [P₀₀, P₀₀ + r]] is singular to within r.
+// The posterior is known in closed form (Sherman–Morrison on P⁻¹ + Hᵀ R⁻¹ H = P⁻¹ + (2/r) e₀e₀ᵀ):
+// P⁺ = P − P e₀ e₀ᵀ P / (P₀₀ + r/2), evaluated below without cancellation. kf::sr_ukf's Joseph
+// form used to accept it with P₀₀ 13 times too large (double, r = 1e-16) up to 1.6e14 times
+// (float, r = 1e-14): its gain, solved from the ill-conditioned Syy, carried Syy's condition into
+// the difference χ − K Z. Every outcome must be right or a typed refusal that changes nothing.
+
+namespace {
+
+template <class T>
+struct still_state {
+  using state = kf::vector<3, T>;
+  template <class U>
+  kf::vector<3, U> f(const kf::vector<3, U>& x, T) const {
+    return x;
+  }
+  kf::matrix<3, 3, T> Q(const state&, T) const { return kf::matrix<3, 3, T>::Zero(); }
+};
+
+template <class T>
+struct measured_twice {
+  using state = kf::vector<3, T>;
+  using measurement = kf::vector<2, T>;
+  T r;
+  template <class U>
+  kf::vector<2, U> h(const kf::vector<3, U>& x) const {
+    return {x[0], x[0]};
+  }
+  kf::matrix<2, 2, T> R(const state&) const { return r * kf::matrix<2, 2, T>::Identity(); }
+};
+
+template <class T>
+kf::matrix<3, 3, T> twice_prior() {
+  return kf::matrix<3, 3, T>{{T(2), T(0.3), T(0)}, {T(0.3), T(1), T(0.1)}, {T(0), T(0.1), T(0.5)}};
+}
+
+// The closed form in double from the prior's values (exact in either scalar's inputs): the row
+// and column of state 0 scale by (r/2)/(P₀₀ + r/2); the rest subtracts P_i0 P_0j/(P₀₀ + r/2),
+// which is no smaller than the result there.
+kf::matrix<3, 3> twice_posterior(const kf::matrix<3, 3>& P, double r) {
+  const double d = P(0, 0) + r / 2;
+  kf::matrix<3, 3> out;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      out(i, j) = (i == 0 || j == 0) ? P(i, j) * (r / 2) / d : P(i, j) - P(i, 0) * P(0, j) / d;
+  out(0, 0) = P(0, 0) * (r / 2) / d;
+  return out;
+}
+
+// The largest error of P⁺ in units of the posterior's own standard deviations,
+// max |P_ij − E_ij| / √(E_ii E_jj): a relative error that a tiny variance does not hide.
+template <class T>
+double scaled_error(const kf::matrix<3, 3, T>& P, const kf::matrix<3, 3>& E) {
+  double worst = 0;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      worst = std::max(worst, std::abs(double(P(i, j)) - E(i, j)) / std::sqrt(E(i, i) * E(j, j)));
+  return worst;
+}
+
+template <class Variant, class T>
+void check_measured_twice(std::initializer_list<T> noise) {
+  using filter_type = typename Variant::template filter<still_state<T>>;
+  const kf::matrix<3, 3> prior = twice_prior<T>().template cast<double>();
+  for (const T r : noise) {
+    CAPTURE(double(r));
+    filter_type filter{still_state<T>{}, kf::vector<3, T>::Zero(), twice_prior<T>()};
+    const auto before = filter.P();
+    const auto result = filter.update(measured_twice<T>{r}, kf::vector<2, T>{T(0.1), T(0.1)});
+    const double error = scaled_error(filter.P(), twice_posterior(prior, double(r)));
+    // The data fix the posterior to within its conditioning: the two measurements' information
+    // outweighs the prior's by κ = 2 P₀₀ / r. A backward-stable square-root update is off by about
+    // ε √κ in units of the posterior σ (measured: SR-EKF 8e-8 in double at r = 1e-18, where
+    // ε √κ = 2e-7; 0.047 in float at r = 1e-10, where it is 0.012); a covariance-form update,
+    // which squares the condition, by about ε κ (UKF 3.6e-9 in double at r = 1e-8, where
+    // ε κ = 4e-8; 3.4e-3 in float at r = 1e-4, where it is 2.4e-3). Ten times that is the bound,
+    // and never more than 0.1: an answer off by a tenth of the posterior σ is wrong whatever the
+    // conditioning, and must be a refusal. The failure this test records was an error of 12
+    // (double) and up to 1e14 (float).
+    const double kappa = 2 * prior(0, 0) / double(r);
+    const double tolerance = std::min(0.1, 10 * std::numeric_limits<T>::epsilon() *
+                                               (Variant::square_root ? std::sqrt(kappa) : kappa));
+    MESSAGE(std::string(kf::filter_traits<filter_type>::name)
+            << std::string(sizeof(T) == 4 ? " float" : " double") << " r = " << double(r) << ": "
+            << kf::to_string(result.status) << ", scaled error of P " << error << " (bound "
+            << tolerance << ")");
+    if (result) {
+      CHECK(error <= tolerance);
+    } else {
+      CHECK(bitwise_equal(filter.P(), before));
+      CHECK(bitwise_equal(filter.x(), kf::vector<3, T>::Zero()));
+    }
+    // kf::sr_ukf, whose default joint form takes Syy, the gain and S⁺ from one QR, answers at
+    // every r in double (measured); in float its conditioning guard (1e-5 there) refuses from
+    // r = 1e-10 on, though the joint form was still right (1.1e-7 at 1e-10, 8e-8 at 1e-14).
+    if constexpr (std::is_same_v<Variant, sr_ukf_variant>) {
+      if constexpr (std::is_same_v<T, double>)
+        CHECK(result);
+      else
+        CHECK((result || result.status == kf::status::ill_conditioned));
+    }
+    // The conventional forms in float: at r = 1e-5 the innovation covariance's rcond is
+    // r / 2P₀₀ ≈ 2.5e-6, where their gain keeps ε/rcond ≈ 5 % and the float default of the guard
+    // (1e-5) refuses it. (Under the old single default, 1e-10, it was accepted.)
+    if constexpr (!Variant::square_root && std::is_same_v<T, float>)
+      if (r == 1e-5f) CHECK(result.status == kf::status::ill_conditioned);
+  }
+}
+
+}  // namespace
+
+TEST_CASE_TEMPLATE(
+    "a state measured twice with a tiny R: every variant, in double and float, is right or "
+    "refuses with x and P unchanged",
+    Variant, KF_ALL_VARIANTS) {
+  SUBCASE("double") { check_measured_twice<Variant, double>({1e-8, 1e-12, 1e-16, 1e-18}); }
+  SUBCASE("float") { check_measured_twice<Variant, float>({1e-4f, 1e-5f, 1e-8f, 1e-10f, 1e-14f}); }
+}
+
+// ---------------------------------------------------------------------------------------------
 // The bad-input matrix (docs/robustness.md): every kind of bad input, bad model output and
 // numerical breakdown, against each filter. Each case gets a typed status or, at construction,
 // std::invalid_argument; whatever is not accepted leaves x and P bitwise unchanged. The outcomes
@@ -125,6 +249,15 @@ enum class fault {
   R_indefinite,    ///< R symmetric with a negative eigenvalue
   R_zero,          ///< R = 0
   R_near_perfect,  ///< R = 1e-30 I next to P ≈ I: the posterior variance is 1e-30 of the prior
+  f_throws,        ///< f throws model_error (so do Q, h and R below)
+  Q_throws,
+  h_throws,
+  R_throws,
+};
+
+/// What a model that fails by throwing throws.
+struct model_error : std::runtime_error {
+  using std::runtime_error::runtime_error;
 };
 
 /// Constant velocity driven by an acceleration input u, with a fault switched on at run time (one
@@ -139,6 +272,7 @@ struct faulty_process {
     if (kind == fault::f_nan) return {x[0] * not_a_number, x[1]};
     if (kind == fault::f_overflow) return {1e200 * x[0], 1e200 * x[1]};
     if (kind == fault::collapse) return {0.0 * x[0], 0.0 * x[1]};
+    if (kind == fault::f_throws) throw model_error("f");
     return {x[0] + dt * x[1] + 0.5 * dt * dt * u, x[1] + dt * u};
   }
   kf::matrix<2, 2> Q(const state&, const input&, double dt) const {
@@ -148,6 +282,7 @@ struct faulty_process {
     if (kind == fault::Q_nan) Q(1, 1) = not_a_number;
     if (kind == fault::Q_asymmetric) Q(0, 1) += 0.5 * dt;
     if (kind == fault::Q_indefinite) Q = kf::matrix<2, 2>{{1.0, 2.0}, {2.0, 1.0}};
+    if (kind == fault::Q_throws) throw model_error("Q");
     return Q;
   }
 };
@@ -161,6 +296,7 @@ struct faulty_fix {
   template <class T>
   kf::vector<2, T> h(const kf::vector<2, T>& x) const {
     if (kind == fault::h_nan) return {x[0] * not_a_number, x[1]};
+    if (kind == fault::h_throws) throw model_error("h");
     return x;
   }
   kf::matrix<2, 2> R(const state&) const {
@@ -170,6 +306,7 @@ struct faulty_fix {
     if (kind == fault::R_indefinite) R = kf::matrix<2, 2>{{1.0, 2.0}, {2.0, 1.0}};
     if (kind == fault::R_zero) R.setZero();
     if (kind == fault::R_near_perfect) R = 1e-30 * kf::matrix<2, 2>::Identity();
+    if (kind == fault::R_throws) throw model_error("R");
     return R;
   }
 };
@@ -180,7 +317,7 @@ Filter make_filter(const kf::vector<2>& x0, const kf::matrix<2, 2>& P0,
                    const kf::filter_options& options = {}, bool downdate_form = false) {
   if constexpr (std::is_same_v<Filter, kf::sr_ukf<faulty_process>>)
     return Filter(faulty_process{}, x0, P0, options,
-                  downdate_form ? kf::sr_update_form::downdate : kf::sr_update_form::joseph);
+                  downdate_form ? kf::sr_update_form::downdate : kf::sr_update_form::joint);
   else
     return Filter(faulty_process{}, x0, P0, options);
 }
@@ -334,6 +471,42 @@ std::string run_row(int index, bool downdate_form) {
   return std::string(kf::to_string(status));
 }
 
+/// A model that throws, in each of f, Q, h and R: the exception reaches the caller as thrown, x and
+/// P stay bitwise as they were (the strong guarantee), and the filter then goes on exactly as a
+/// twin that never met the throw.
+template <class Filter>
+void check_throwing_model(bool downdate_form) {
+  const kf::vector<2> x0{1.0, 2.0};
+  const kf::matrix<2, 2> P0{{2.0, 0.3}, {0.3, 1.0}};
+  Filter filter = make_filter<Filter>(x0, P0, {}, downdate_form);
+  Filter twin = make_filter<Filter>(x0, P0, {}, downdate_form);
+  const faulty_fix good_fix{};
+  for (Filter* f : {&filter, &twin}) {  // a few ordinary steps first: x and P not the start's
+    REQUIRE(f->predict(0.5, 0.1));
+    REQUIRE(f->update(good_fix, kf::vector<2>{1.3, 2.1}));
+  }
+  for (const fault kind : {fault::f_throws, fault::Q_throws, fault::h_throws, fault::R_throws}) {
+    CAPTURE(static_cast<int>(kind));
+    const before_step<Filter> before(filter);
+    if (kind == fault::f_throws || kind == fault::Q_throws) {
+      filter.model().kind = kind;
+      CHECK_THROWS_AS(static_cast<void>(filter.predict(0.5, 0.1)), model_error);
+      filter.model().kind = fault::none;
+    } else {
+      const faulty_fix fix{kind};
+      CHECK_THROWS_AS(static_cast<void>(filter.update(fix, kf::vector<2>{1.4, 2.0})), model_error);
+    }
+    CHECK(before.unchanged(filter));
+  }
+  for (Filter* f : {&filter, &twin}) {
+    REQUIRE(f->predict(-0.2, 0.1));
+    REQUIRE(f->update(good_fix, kf::vector<2>{1.5, 1.9}));
+  }
+  CHECK(bitwise_equal(filter.x(), twin.x()));
+  CHECK(bitwise_equal(before_step<Filter>::covariance_storage(filter),
+                      before_step<Filter>::covariance_storage(twin)));
+}
+
 /// The whole table, as Markdown: one row per case, one column per filter.
 std::string render_bad_input_table() {
   const char* const columns[] = {"`kf::ekf`", "`kf::ukf`", "`kf::sr_ekf`", "`kf::sr_ukf`",
@@ -368,6 +541,16 @@ std::string documented_bad_input_table() {
 }
 
 }  // namespace
+
+TEST_CASE(
+    "a model that throws in f, Q, h or R: every filter passes the exception on with x and P "
+    "bitwise unchanged, and goes on as if it had not happened") {
+  check_throwing_model<kf::ekf<faulty_process>>(false);
+  check_throwing_model<kf::ukf<faulty_process>>(false);
+  check_throwing_model<kf::sr_ekf<faulty_process>>(false);
+  check_throwing_model<kf::sr_ukf<faulty_process>>(false);
+  check_throwing_model<kf::sr_ukf<faulty_process>>(true);
+}
 
 TEST_CASE(
     "the bad-input matrix: every case gets a typed status or std::invalid_argument, leaves the "

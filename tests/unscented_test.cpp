@@ -460,9 +460,11 @@ kf::matrix<3, 3> dyer_posterior(double d) {
 
 }  // namespace
 
-TEST_CASE("sr_ukf on Dyer–McReynolds: the Joseph form stays exact to 1e-6 down to δ = 1e-9") {
-  for (const auto form : {kf::sr_update_form::joseph, kf::sr_update_form::downdate}) {
-    const bool joseph = form == kf::sr_update_form::joseph;
+TEST_CASE(
+    "sr_ukf on Dyer–McReynolds: the joint and Joseph forms stay exact to 1e-6 down to δ = 1e-9") {
+  for (const auto form :
+       {kf::sr_update_form::joint, kf::sr_update_form::joseph, kf::sr_update_form::downdate}) {
+    const bool joseph = form != kf::sr_update_form::downdate;  // either array form
     for (int e = 1; e <= 12; ++e) {
       const double delta = std::pow(10.0, -e);
       CAPTURE(joseph);
@@ -473,7 +475,9 @@ TEST_CASE("sr_ukf on Dyer–McReynolds: the Joseph form stays exact to 1e-6 down
       const dyer_measurement m{delta};
       const auto result = filter.update(m, m.h(kf::vector<3>{0.3, -0.2, 0.5}));
       const double error = relative_distance(filter.P(), dyer_posterior(delta));
-      MESSAGE((joseph ? "joseph  " : "downdate")
+      MESSAGE((form == kf::sr_update_form::joint ? "joint   "
+               : joseph                          ? "joseph  "
+                                                 : "downdate")
               << " δ = " << delta << ": " << kf::to_string(result.status)
               << ", relative error of P " << error);
       const kf::matrix<3, 3> S = filter.sqrt_P();

@@ -65,8 +65,8 @@ class ekf : public detail::filter_shell<ekf<Process>> {
     const covariance& P_prior = this->P();
     const matrix<N, M, scalar> PHt = detail::product(P_prior, matrix<N, M, scalar>(H.transpose()));
     result.innovation_covariance = H * PHt + R;
-    const detail::factored_innovation<M, scalar> S(result.innovation_covariance,
-                                                   this->options_.min_innovation_rcond);
+    const detail::factored_innovation<M, scalar> S(
+        result.innovation_covariance, detail::min_innovation_rcond<scalar>(this->options_));
     if (S.status() != status::accepted) return S.status();
     result.nis = S.nis(result.innovation);
     if (!this->passes_gate(result)) return result.status;

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -25,9 +26,21 @@ struct filter_options {
   /// there the conventional gain has lost most of its digits (error ≈ ε/rcond) and a square-root
   /// filter is the right tool. kf::sr_ukf rejects an update whose innovation factor resolves less
   /// than this fraction of the predicted measurements: sigma points cannot see information below
-  /// the rounding of h. kf::sr_ekf needs no guard. 0 turns it off.
-  double min_innovation_rcond = 1e-10;
+  /// the rounding of h. kf::sr_ekf needs no guard. 0 turns it off; unset, it is the filter's
+  /// scalar's default, kf::default_min_innovation_rcond<Scalar>.
+  std::optional<double> min_innovation_rcond{};
 };
+
+/// The conditioning guard's default for a scalar type: where the gain keeps no more than the
+/// digits worth having, ε/rcond. In double 1e-10 (ε/rcond ≈ 2e-6: six digits kept, far from any
+/// well-posed navigation update). In float that rule would refuse ordinary updates (float has
+/// seven digits in all), so 1e-5: ε/rcond ≈ 1e-2, two digits kept, where a float gain that has
+/// lost more is no longer an estimate. (The old single default, 1e-10, sat below float's own
+/// precision, so the guard could not fire in float.)
+template <class Scalar>
+inline constexpr double default_min_innovation_rcond = 1e-10;
+template <>
+inline constexpr double default_min_innovation_rcond<float> = 1e-5;
 
 namespace detail {
 inline void validate(const filter_options& o, const char* filter) {
@@ -35,9 +48,14 @@ inline void validate(const filter_options& o, const char* filter) {
   if (!(o.gate_probability == 0.0 || (o.gate_probability > 0.0 && o.gate_probability < 1.0)))
     throw std::invalid_argument(who + "gate_probability must be 0 (off) or in (0, 1), got " +
                                 std::to_string(o.gate_probability));
-  if (!(o.min_innovation_rcond >= 0.0 && o.min_innovation_rcond < 1.0))
+  if (o.min_innovation_rcond && !(*o.min_innovation_rcond >= 0.0 && *o.min_innovation_rcond < 1.0))
     throw std::invalid_argument(who + "min_innovation_rcond must be in [0, 1), got " +
-                                std::to_string(o.min_innovation_rcond));
+                                std::to_string(*o.min_innovation_rcond));
+}
+/// The conditioning guard in force for a filter of scalar type Scalar.
+template <class Scalar>
+double min_innovation_rcond(const filter_options& o) {
+  return o.min_innovation_rcond.value_or(default_min_innovation_rcond<Scalar>);
 }
 /// The options, validated: for member initialisers, so that nothing is built from a bad option.
 inline const filter_options& validated(const filter_options& o, const char* filter) {

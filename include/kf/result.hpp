@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
-// What a filter step reports. An update never throws and never leaves a half-updated filter: it
-// returns a typed status, and on anything but `accepted` the state and covariance are bitwise
-// what they were before the call.
+// What a filter step reports. A step throws nothing of its own and never leaves a half-updated
+// filter: it returns a typed status, and on anything but `accepted` the state and covariance are
+// bitwise what they were before the call. An exception thrown by the model passes through with
+// the same guarantee (the strong one: docs/robustness.md).
 #pragma once
 
 #include <limits>

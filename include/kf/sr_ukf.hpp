@@ -24,15 +24,23 @@ namespace kf {
 /// How kf::sr_ukf forms the posterior factor S⁺ with S⁺ S⁺ᵀ = P − K Syy Syyᵀ Kᵀ.
 enum class sr_update_form {
   /// S⁺ from the QR of [√Wcᵢ (χᵢ ⊟ x − K (Zᵢ ⊖ ẑ)), K √R]ᵀ (the Joseph form as an array): the
-  /// posterior is a sum of squares, so it needs no downdate by K Syy and stays accurate when the
-  /// update removes nearly all of P in some direction (the default: on Dyer–McReynolds it keeps
-  /// P to 5·10⁻⁸ at δ = 10⁻⁹, where the downdate form fails from δ ≈ 10⁻⁸–10⁻⁹ on).
+  /// posterior is a sum of squares, so it needs no downdate by K Syy. But it takes K from solves
+  /// with Syy and then the difference χ − K Z, so when Syy is ill-conditioned (two measurements
+  /// of nearly the same thing) K's rounding, amplified by Syy's condition, survives in S⁺: a
+  /// state measured twice with R = 10⁻¹⁶ gets P 13 times too large, accepted.
   joseph,
   /// S⁺ = cholupdate(S, K Syy, −1), one rank-one downdate per measurement component
   /// (van der Merwe & Wan 2001, the measurement update of the SR-UKF). Cheaper for M ≪ N, but a
   /// downdate takes the difference of nearly equal squares and fails (status::downdate_failed)
   /// when the posterior variance in some direction falls below ~ε of the prior's.
   downdate,
+  /// The joint factor: one QR of the pre-array of the measurement and state deviations together,
+  /// [√Wcᵢ (Zᵢ ⊖ ẑ; χᵢ ⊟ x), (√R; 0)]ᵀ, whose lower factor is [[Syy, 0], [K Syy, S⁺]] (then the
+  /// centre point's rank-one term on the whole). Syy, the gain and S⁺ come out of one orthogonal
+  /// transformation, as in the SR-EKF's array update, with no K formed and nothing subtracted, so
+  /// S⁺ is right wherever the factor of the innovation is, ill-conditioned or not (the default:
+  /// the twice-measured state above gets P to rounding; Dyer–McReynolds as the Joseph form).
+  joint,
 };
 
 /// The square-root unscented Kalman filter, additive-noise form.
@@ -43,7 +51,8 @@ enum class sr_update_form {
 /// update:  χ = fresh sigma points of (x⁻, S⁻), Zᵢ = h(χᵢ), ẑ = Z₀ + Σ Wmᵢ (Zᵢ ⊖ Z₀),
 ///          Syy = qr([√Wcᵢ (Zᵢ ⊖ ẑ), √R]ᵀ)ᵀ updated by Z₀ ⊖ ẑ with Wc₀,
 ///          Pxz = Σ Wcᵢ (χᵢ ⊟ x⁻)(Zᵢ ⊖ ẑ)ᵀ, K = (Pxz / Syyᵀ) / Syy, x = x⁻ ⊞ K (z ⊖ ẑ),
-///          S⁺ by the chosen sr_update_form.
+///          S⁺ by the chosen sr_update_form (by default with Syy and K Syy from one QR of the
+///          measurement and state deviations together).
 // Scheme is constrained on the class itself (not only by the static_assert below) so that the
 // deduction guide implied by the (model, x0, P0, scheme) constructor is discarded, without
 // instantiating the class, when the fourth argument is a kf::filter_options.
@@ -63,12 +72,12 @@ class sr_ukf : public detail::filter_shell<sr_ukf<Process, Scheme>> {
   /// std::invalid_argument if x0 is not finite, P0 is not symmetric positive definite, or an
   /// option is out of range.
   sr_ukf(Process model, const state& x0, const covariance& P0, filter_options options = {},
-         sr_update_form form = sr_update_form::joseph)
+         sr_update_form form = sr_update_form::joint)
       : sr_ukf(std::move(model), x0, P0, Scheme{}, options, form) {}
 
   /// Starts from x0 and P0 with the given scheme (its parameters are validated here too).
   sr_ukf(Process model, const state& x0, const covariance& P0, Scheme scheme,
-         filter_options options = {}, sr_update_form form = sr_update_form::joseph)
+         filter_options options = {}, sr_update_form form = sr_update_form::joint)
       : shell(std::move(model), x0, P0, options, scheme),
         form_(validated(form)),
         steps_(this->weights(), "kf::sr_ukf") {}
@@ -77,7 +86,8 @@ class sr_ukf : public detail::filter_shell<sr_ukf<Process, Scheme>> {
 
  private:
   static sr_update_form validated(sr_update_form form) {
-    if (!(form == sr_update_form::joseph || form == sr_update_form::downdate))
+    if (!(form == sr_update_form::joseph || form == sr_update_form::downdate ||
+          form == sr_update_form::joint))
       throw std::invalid_argument("kf::sr_ukf: form is not a kf::sr_update_form");
     return form;
   }
@@ -105,32 +115,15 @@ class sr_ukf : public detail::filter_shell<sr_ukf<Process, Scheme>> {
     matrix<M, points, scalar> dZ;
     matrix<N, points, scalar> dX;
     this->ut_.update_deviations(this->model_, model, observed, this->x_, zhat, dZ, dX);
+    if (form_ == sr_update_form::joint)
+      return correct_joint(observed, sqrt_R, dZ, dX, result, dx, S);
 
     matrix<M, M, scalar> Syy = steps_.triangularize(dZ, sqrt_R);
     if (!detail::finite(Syy)) return status::non_finite_model;  // before the centre term
     if (const status s = steps_.center_update(Syy, meas(dZ.col(0))); s != status::accepted)
       return s;
-    result.innovation_covariance = Syy * Syy.transpose();
-    if (!detail::finite(Syy) || !detail::finite(result.innovation_covariance))
-      return status::non_finite_model;
-    if (!(Syy.diagonal().array() > scalar(0)).all()) return status::not_positive_definite;
-    // The information guard of a derivative-free square-root update. The Zᵢ carry a rounding
-    // error of about ε max|Zᵢ| from evaluating h, and the update resolves the innovation down to
-    // the smallest pivot of Syy, so min pivot / max|Zᵢ| plays the part of a reciprocal condition
-    // number: the update's information is known to about ε over it. On Dyer–McReynolds it is
-    // ≈ δ/2: δ = 10⁻⁹ passes the default 10⁻¹⁰, δ = 10⁻¹⁰ does not, and unguarded δ = 10⁻¹¹
-    // leaves P with a relative error of 3·10⁻⁶. The factor is held to min_innovation_rcond
-    // directly, where the conventional forms hold S (the factor's square) to it.
-    if (const double min_rcond = this->options_.min_innovation_rcond; min_rcond > 0) {
-      const scalar z_scale = observed.Z.cwiseAbs().maxCoeff();
-      if (!(static_cast<double>(Syy.diagonal().minCoeff()) >=
-            min_rcond * static_cast<double>(z_scale)))
-        return status::ill_conditioned;
-    }
+    if (const status s = check_innovation(Syy, observed, result); s != status::accepted) return s;
     const auto Syy_lower = Syy.template triangularView<Eigen::Lower>();
-    const meas w = Syy_lower.solve(result.innovation);
-    result.nis = detail::whitened_nis(w);
-    if (!this->passes_gate(result)) return result.status;
 
     // K = Pxz Syy⁻ᵀ Syy⁻¹ by two triangular solves; U = K Syy = Pxz Syy⁻ᵀ is the first of them,
     // and K y = U (Syy⁻¹ y), so neither the downdate form nor the state correction needs K.
@@ -150,6 +143,65 @@ class sr_ukf : public detail::filter_shell<sr_ukf<Process, Scheme>> {
     const matrix<N, points, scalar> E = dX - K * dZ;
     S = steps_.triangularize(E, matrix<N, M, scalar>(K * sqrt_R));
     return steps_.center_update(S, tangent(E.col(0)));
+  }
+
+  // The joint form: the lower factor of [√Wcᵢ (dZᵢ; dXᵢ), (√R; 0)]ᵀ is [[Syy, 0], [K Syy, S⁺]],
+  // because its square [[Pzz, Pzx], [Pxz, P]] factors block by block with the Schur complement
+  // P − Pxz Pzz⁻¹ Pzx = S⁺ S⁺ᵀ in the corner.
+  template <class Observed, int M>
+  status correct_joint(const Observed& observed, const matrix<M, M, scalar>& sqrt_R,
+                       const matrix<M, points, scalar>& dZ, const matrix<N, points, scalar>& dX,
+                       update_result<M, scalar>& result, tangent& dx, covariance& S) const {
+    using meas = vector<M, scalar>;
+    constexpr int J = M + N;
+    matrix<J, points, scalar> D;
+    D.template topRows<M>() = dZ;
+    D.template bottomRows<N>() = dX;
+    matrix<J, M, scalar> B = matrix<J, M, scalar>::Zero();
+    B.template topRows<M>() = sqrt_R;
+    matrix<J, J, scalar> joint = steps_.triangularize(D, B);
+    if (!detail::finite(joint)) return status::non_finite_model;  // before the centre term
+    if (const status s = steps_.center_update(joint, vector<J, scalar>(D.col(0)));
+        s != status::accepted)
+      return s;
+    const matrix<M, M, scalar> Syy = joint.template topLeftCorner<M, M>();
+    if (const status s = check_innovation(Syy, observed, result); s != status::accepted) return s;
+    const auto Syy_lower = Syy.template triangularView<Eigen::Lower>();
+    // K y = (K Syy)(Syy⁻¹ y), K Syy the joint factor's lower-left block.
+    dx = detail::whitened_correction(matrix<N, M, scalar>(joint.template bottomLeftCorner<N, M>()),
+                                     result.innovation,
+                                     [&](const meas& v) { return meas(Syy_lower.solve(v)); });
+    S = joint.template bottomRightCorner<N, N>();
+    return status::accepted;
+  }
+
+  // What every form checks of the innovation's factor before it corrects anything: Pzz = Syy Syyᵀ
+  // representable, Syy of full rank, the information guard, the NIS and the gate.
+  template <class Observed, int M>
+  status check_innovation(const matrix<M, M, scalar>& Syy, const Observed& observed,
+                          update_result<M, scalar>& result) const {
+    result.innovation_covariance = Syy * Syy.transpose();
+    if (!detail::finite(Syy) || !detail::finite(result.innovation_covariance))
+      return status::non_finite_model;
+    if (!(Syy.diagonal().array() > scalar(0)).all()) return status::not_positive_definite;
+    // The information guard of a derivative-free square-root update. The Zᵢ carry a rounding
+    // error of about ε max|Zᵢ| from evaluating h, and the update resolves the innovation down to
+    // the smallest pivot of Syy, so min pivot / max|Zᵢ| plays the part of a reciprocal condition
+    // number: the update's information is known to about ε over it. On Dyer–McReynolds it is
+    // ≈ δ/2: δ = 10⁻⁹ passes the default 10⁻¹⁰, δ = 10⁻¹⁰ does not, and unguarded δ = 10⁻¹¹
+    // leaves P with a relative error of 3·10⁻⁶. The factor is held to min_innovation_rcond
+    // directly, where the conventional forms hold S (the factor's square) to it.
+    if (const double min_rcond = detail::min_innovation_rcond<scalar>(this->options_);
+        min_rcond > 0) {
+      const scalar z_scale = observed.Z.cwiseAbs().maxCoeff();
+      if (!(static_cast<double>(Syy.diagonal().minCoeff()) >=
+            min_rcond * static_cast<double>(z_scale)))
+        return status::ill_conditioned;
+    }
+    result.nis = detail::whitened_nis(
+        vector<M, scalar>(Syy.template triangularView<Eigen::Lower>().solve(result.innovation)));
+    if (!this->passes_gate(result)) return result.status;
+    return status::accepted;
   }
 
   sr_update_form form_;

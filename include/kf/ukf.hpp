@@ -86,8 +86,8 @@ class ukf : public detail::filter_shell<ukf<Process, Scheme>> {
     this->ut_.update_deviations(this->model_, model, observed, this->x_, zhat, dZ, dX);
     result.innovation_covariance = dZ * Wc.asDiagonal() * dZ.transpose() + R;
     detail::symmetrize(result.innovation_covariance);
-    const detail::factored_innovation<M, scalar> S(result.innovation_covariance,
-                                                   this->options_.min_innovation_rcond);
+    const detail::factored_innovation<M, scalar> S(
+        result.innovation_covariance, detail::min_innovation_rcond<scalar>(this->options_));
     if (S.status() != status::accepted) return S.status();
     result.nis = S.nis(result.innovation);
     if (!this->passes_gate(result)) return result.status;
