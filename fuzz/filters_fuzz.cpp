@@ -10,8 +10,8 @@
 // - a constructor throws std::invalid_argument, and nothing else, when x0 is not finite, P0 is
 //   not symmetric positive definite or an option is out of range, and accepts a clearly valid
 //   start (well-scaled diagonal P0, options in range);
-// - predict and update never throw; a non-finite or non-positive dt and a non-finite input or z
-//   give status::non_finite_input;
+// - predict and update never throw; a non-finite or non-positive dt gives
+//   status::invalid_time_step, a non-finite input or z status::non_finite_input;
 // - on `accepted`: x is finite and P (for the square-root filters their factor S and P = S Sᵀ) is
 //   finite and symmetric with a positive diagonal; S is lower-triangular with a non-negative
 //   diagonal; an update's innovation and S_y are finite and its NIS is not NaN;
@@ -456,9 +456,11 @@ void checked_predict(Filter& f, const Input& u, double dt) {
     std::fprintf(stderr, ": %s\n ", kf::to_string(r.status).data());
     trace_filter(f);
   }
-  bool bad_input = !(std::isfinite(dt) && dt > 0);
-  if constexpr (std::is_arithmetic_v<Input>) bad_input = bad_input || !std::isfinite(u);
-  if (bad_input) require(r.status == kf::status::non_finite_input);
+  const bool bad_dt = !(std::isfinite(dt) && dt > 0);
+  bool bad_u = false;
+  if constexpr (std::is_arithmetic_v<Input>) bad_u = !std::isfinite(u);
+  if (bad_dt) require(r.status == kf::status::invalid_time_step);
+  if (!bad_dt && bad_u) require(r.status == kf::status::non_finite_input);
   if (r.status != kf::status::accepted) {
     check_rejection_reason(r.status, f.options());
     require(before.unchanged(f));

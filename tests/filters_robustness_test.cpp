@@ -196,19 +196,19 @@ void check_measured_twice(std::initializer_list<T> noise) {
       CHECK(bitwise_equal(filter.x(), kf::vector<3, T>::Zero()));
     }
     // kf::sr_ukf, whose default joint form takes Syy, the gain and S⁺ from one QR, answers at
-    // every r in double (measured); in float its conditioning guard (1e-5 there) refuses from
-    // r = 1e-10 on, though the joint form was still right (1.1e-7 at 1e-10, 8e-8 at 1e-14).
+    // every r (measured), and to rounding: 2.4e-14 in double at r = 1e-18, 1.4e-7 in float.
+    // 1e-12 and 1e-6 leave 40 and 7 times that, and are 10¹³ and 10⁷ below the Joseph form's
+    // error of 12 that this test was written for.
     if constexpr (std::is_same_v<Variant, sr_ukf_variant>) {
-      if constexpr (std::is_same_v<T, double>)
-        CHECK(result);
-      else
-        CHECK((result || result.status == kf::status::ill_conditioned));
+      CHECK(result);
+      CHECK(error <= (std::is_same_v<T, double> ? 1e-12 : 1e-6));
     }
-    // The conventional forms in float: at r = 1e-5 the innovation covariance's rcond is
-    // r / 2P₀₀ ≈ 2.5e-6, where their gain keeps ε/rcond ≈ 5 % and the float default of the guard
-    // (1e-5) refuses it. (Under the old single default, 1e-10, it was accepted.)
+    // The conventional forms in float: at r = 2e-6 the guard's estimate of S's reciprocal
+    // condition, (min Lᵢᵢ / max Lᵢᵢ)² ≈ 2r/P₀₀ = 2e-6, is a fifth of the float default (1e-5),
+    // where their gain would keep ε/rcond ≈ 3 %: refused. (Under the old single default, 1e-10,
+    // it was accepted.)
     if constexpr (!Variant::square_root && std::is_same_v<T, float>)
-      if (r == 1e-5f) CHECK(result.status == kf::status::ill_conditioned);
+      if (r == 2e-6f) CHECK(result.status == kf::status::ill_conditioned);
   }
 }
 
@@ -219,7 +219,7 @@ TEST_CASE_TEMPLATE(
     "refuses with x and P unchanged",
     Variant, KF_ALL_VARIANTS) {
   SUBCASE("double") { check_measured_twice<Variant, double>({1e-8, 1e-12, 1e-16, 1e-18}); }
-  SUBCASE("float") { check_measured_twice<Variant, float>({1e-4f, 1e-5f, 1e-8f, 1e-10f, 1e-14f}); }
+  SUBCASE("float") { check_measured_twice<Variant, float>({1e-4f, 2e-6f, 1e-8f, 1e-10f, 1e-14f}); }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -557,7 +557,8 @@ TEST_CASE(
     "filter bitwise unchanged, and matches the table of docs/robustness.md") {
   const std::string table = render_bad_input_table();
   // Rows whose outcome does not depend on the filter, stated here as well as in the page.
-  for (const auto& row : {std::pair{"dt = NaN", "non_finite_input"},
+  for (const auto& row : {std::pair{"dt = NaN", "invalid_time_step"},
+                          {"dt < 0", "invalid_time_step"},
                           {"u = NaN", "non_finite_input"},
                           {"z holds a NaN", "non_finite_input"},
                           {"h returns NaN", "non_finite_model"},

@@ -511,7 +511,7 @@ TEST_CASE_TEMPLATE("a forward pass refuses a prediction with a bad dt or a non-f
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double inf = std::numeric_limits<double>::infinity();
   for (const double dt : {0.0, -0.05, nan, inf})
-    CHECK(pass.push(filter, run.u[1], dt) == kf::status::non_finite_input);
+    CHECK(pass.push(filter, run.u[1], dt) == kf::status::invalid_time_step);
   CHECK(pass.push(filter, kf::vector<1>{nan}, run.dt) == kf::status::non_finite_input);
   CHECK(pass.push(filter, kf::vector<1>{inf}, run.dt) == kf::status::non_finite_input);
   CHECK(pass.size() == 1);

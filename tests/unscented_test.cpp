@@ -599,8 +599,8 @@ TEST_CASE_TEMPLATE("the unscented filters reject bad input with x and P bitwise 
   const auto unchanged = [&] {
     return bitwise_equal(filter.x(), x_before) && bitwise_equal(filter.P(), P_before);
   };
-  CHECK(filter.predict(0.0).status == kf::status::non_finite_input);
-  CHECK(filter.predict(std::nan("")).status == kf::status::non_finite_input);
+  CHECK(filter.predict(0.0).status == kf::status::invalid_time_step);
+  CHECK(filter.predict(std::nan("")).status == kf::status::invalid_time_step);
   CHECK(unchanged());
   linear_measurement<2, 1> m;
   m.Hm << 1, 0;

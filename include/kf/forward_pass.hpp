@@ -100,16 +100,16 @@ class forward_pass {
   explicit forward_pass(const Filter& filter) { filtered_.emplace_back(filter); }
 
   /// Appends step k + 1: the filter's estimate after `predict(dt)` (and the updates at that time,
-  /// or call replace_last() after each of them). Returns status::non_finite_input, and leaves the
+  /// or call replace_last() after each of them). Returns status::invalid_time_step, and leaves the
   /// pass unchanged, if dt is not finite and positive.
   status push(const Filter& filter,
               scalar dt) requires(!declares_input<typename Filter::process_type>) {
     return append(filter, input{}, dt);
   }
 
-  /// Appends step k + 1, reached by `predict(u, dt)`. Returns status::non_finite_input, and leaves
-  /// the pass unchanged, if dt is not finite and positive or u (an Eigen vector or a number) holds
-  /// NaN or Inf.
+  /// Appends step k + 1, reached by `predict(u, dt)`. Returns status::invalid_time_step if dt is
+  /// not finite and positive, or status::non_finite_input if u (an Eigen vector or a number) holds
+  /// NaN or Inf, and leaves the pass unchanged.
   status push(const Filter& filter, const input& u,
               scalar dt) requires declares_input<typename Filter::process_type> {
     return append(filter, u, dt);
@@ -133,7 +133,8 @@ class forward_pass {
 
  private:
   status append(const Filter& filter, const input& u, scalar dt) {
-    if (!detail::valid_dt(dt) || !detail::all_finite(u)) return status::non_finite_input;
+    if (!detail::valid_dt(dt)) return status::invalid_time_step;
+    if (!detail::all_finite(u)) return status::non_finite_input;
     predictions_.push_back(prediction_type{u, dt});
     try {
       filtered_.emplace_back(filter);

@@ -26,8 +26,9 @@ struct filter_options {
   /// there the conventional gain has lost most of its digits (error ≈ ε/rcond) and a square-root
   /// filter is the right tool. kf::sr_ukf rejects an update whose innovation factor resolves less
   /// than this fraction of the predicted measurements: sigma points cannot see information below
-  /// the rounding of h. kf::sr_ekf needs no guard. 0 turns it off; unset, it is the filter's
-  /// scalar's default, kf::default_min_innovation_rcond<Scalar>.
+  /// the rounding of h. kf::sr_ekf needs no guard. 0 turns it off; unset, it is the default of
+  /// the filter's scalar for kf::ekf and kf::ukf (kf::default_min_innovation_rcond<Scalar>) and
+  /// kf::default_min_factor_resolution for kf::sr_ukf.
   std::optional<double> min_innovation_rcond{};
 };
 
@@ -42,6 +43,12 @@ inline constexpr double default_min_innovation_rcond = 1e-10;
 template <>
 inline constexpr double default_min_innovation_rcond<float> = 1e-5;
 
+/// kf::sr_ukf's guard: the least ratio of its innovation factor's smallest pivot to the largest
+/// predicted measurement. It is not a reciprocal condition number of S (it is about the factor,
+/// S's square root, against h's rounding) and it can fall far below ε, so one default serves
+/// every scalar: on Dyer–McReynolds it passes δ = 10⁻⁹ and refuses 10⁻¹⁰ (sr_ukf.hpp).
+inline constexpr double default_min_factor_resolution = 1e-10;
+
 namespace detail {
 inline void validate(const filter_options& o, const char* filter) {
   const std::string who = std::string(filter) + ": ";
@@ -52,7 +59,7 @@ inline void validate(const filter_options& o, const char* filter) {
     throw std::invalid_argument(who + "min_innovation_rcond must be in [0, 1), got " +
                                 std::to_string(*o.min_innovation_rcond));
 }
-/// The conditioning guard in force for a filter of scalar type Scalar.
+/// The conditioning guard in force for kf::ekf or kf::ukf of scalar type Scalar.
 template <class Scalar>
 double min_innovation_rcond(const filter_options& o) {
   return o.min_innovation_rcond.value_or(default_min_innovation_rcond<Scalar>);

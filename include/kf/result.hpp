@@ -15,7 +15,7 @@ namespace kf {
 /// Why a step was accepted or rejected.
 enum class status {
   accepted,               ///< the step was applied
-  non_finite_input,       ///< z, u or dt holds NaN or Inf, dt ≤ 0, or z ⊖ ẑ overflows
+  non_finite_input,       ///< z or u holds NaN or Inf, or z ⊖ ẑ overflows
   non_finite_model,       ///< f, h, a Jacobian, Q or R returned NaN or Inf
   not_positive_definite,  ///< Q, R, the innovation covariance S or the new P is not SPD
   ill_conditioned,        ///< S is too ill-conditioned for the conventional form to be trusted
@@ -24,6 +24,9 @@ enum class status {
   factorization_failed,
   downdate_failed,  ///< a square-root Cholesky downdate would make the factor indefinite
   gated,            ///< the NIS exceeded the chi-square gate; the measurement is an outlier
+  /// dt is not a finite positive number (NaN, ±Inf, 0 or negative): a time step is its own kind
+  /// of bad input, most often a clock that went backwards or repeated a stamp.
+  invalid_time_step,
 };
 
 /// A short English name of a status, for logs and JSON.
@@ -45,6 +48,8 @@ constexpr std::string_view to_string(status s) noexcept {
       return "downdate_failed";
     case status::gated:
       return "gated";
+    case status::invalid_time_step:
+      return "invalid_time_step";
   }
   return "unknown";
 }

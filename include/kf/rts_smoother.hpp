@@ -107,13 +107,14 @@ class backward_step {
   explicit backward_step(const Filter& filter) : model_(filter.model()), sigma_(filter) {}
 
   /// Writes (x_{k|n}, P_{k|n}) to `out` and returns status::accepted, or returns why not and leaves
-  /// `out` as it was: non_finite_input (dt or u), non_finite_model (f, F, Q or the result),
-  /// not_positive_definite (Q; the predicted covariance P⁻ singular to working precision, so that
-  /// the gain C is undetermined; or a smoothed covariance that is not positive definite), or
-  /// downdate_failed (sr_ukf with a negative centre weight).
+  /// `out` as it was: invalid_time_step (dt), non_finite_input (u), non_finite_model (f, F, Q or
+  /// the result), not_positive_definite (Q; the predicted covariance P⁻ singular to working
+  /// precision, so that the gain C is undetermined; or a smoothed covariance that is not positive
+  /// definite), or downdate_failed (sr_ukf with a negative centre weight).
   status operator()(const estimate& filtered, const prediction<Filter>& t, const estimate& next,
                     estimate& out) const {
-    if (!valid_dt(t.dt) || !all_finite(t.u)) return status::non_finite_input;
+    if (!valid_dt(t.dt)) return status::invalid_time_step;
+    if (!all_finite(t.u)) return status::non_finite_input;
     if constexpr (unscented) {
       return unscented_step(filtered, t, next, out);
     } else {

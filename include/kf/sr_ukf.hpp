@@ -161,11 +161,17 @@ class sr_ukf : public detail::filter_shell<sr_ukf<Process, Scheme>> {
     B.template topRows<M>() = sqrt_R;
     matrix<J, J, scalar> joint = steps_.triangularize(D, B);
     if (!detail::finite(joint)) return status::non_finite_model;  // before the centre term
+    // The innovation is judged first, as in the other forms (its status, NIS and gate before any
+    // failure of the posterior): Syy's centre term alone gives the same top-left block, bit for
+    // bit, that the centre term on the whole factor gives (the rank-one update's first M columns
+    // see only Syy and the first M entries of the vector).
+    matrix<M, M, scalar> Syy = joint.template topLeftCorner<M, M>();
+    if (const status s = steps_.center_update(Syy, meas(dZ.col(0))); s != status::accepted)
+      return s;
+    if (const status s = check_innovation(Syy, observed, result); s != status::accepted) return s;
     if (const status s = steps_.center_update(joint, vector<J, scalar>(D.col(0)));
         s != status::accepted)
       return s;
-    const matrix<M, M, scalar> Syy = joint.template topLeftCorner<M, M>();
-    if (const status s = check_innovation(Syy, observed, result); s != status::accepted) return s;
     const auto Syy_lower = Syy.template triangularView<Eigen::Lower>();
     // K y = (K Syy)(Syy⁻¹ y), K Syy the joint factor's lower-left block.
     dx = detail::whitened_correction(matrix<N, M, scalar>(joint.template bottomLeftCorner<N, M>()),
@@ -190,8 +196,11 @@ class sr_ukf : public detail::filter_shell<sr_ukf<Process, Scheme>> {
     // number: the update's information is known to about ε over it. On Dyer–McReynolds it is
     // ≈ δ/2: δ = 10⁻⁹ passes the default 10⁻¹⁰, δ = 10⁻¹⁰ does not, and unguarded δ = 10⁻¹¹
     // leaves P with a relative error of 3·10⁻⁶. The factor is held to min_innovation_rcond
-    // directly, where the conventional forms hold S (the factor's square) to it.
-    if (const double min_rcond = detail::min_innovation_rcond<scalar>(this->options_);
+    // directly, where the conventional forms hold S (the factor's square) to it, and its default
+    // is the same in every scalar (kf::default_min_factor_resolution): unlike their rcond, this
+    // ratio can fall far below ε, so 1e-10 still fires in float.
+    if (const double min_rcond =
+            this->options_.min_innovation_rcond.value_or(default_min_factor_resolution);
         min_rcond > 0) {
       const scalar z_scale = observed.Z.cwiseAbs().maxCoeff();
       if (!(static_cast<double>(Syy.diagonal().minCoeff()) >=

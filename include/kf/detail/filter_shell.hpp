@@ -252,7 +252,8 @@ class filter_shell {
   }
 
   predict_result propagate(const input& u, scalar dt) {
-    if (!valid_dt(dt) || !all_finite(u)) return {status::non_finite_input};
+    if (!valid_dt(dt)) return {status::invalid_time_step};
+    if (!all_finite(u)) return {status::non_finite_input};
     const auto evaluated = evaluate_process(u, dt);
     if (!finite(evaluated)) return {status::non_finite_model};
     state x;
