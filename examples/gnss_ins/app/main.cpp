@@ -27,8 +27,9 @@
 #include <string>
 #include <vector>
 
+#include "common/result_folder.hpp"
 #include "gnss_ins/app/report.hpp"
-#include "gnss_ins/app/result_folder.hpp"
+#include "gnss_ins/app/usage_error.hpp"
 #include "gnss_ins/data/readers.hpp"
 #include "gnss_ins/data/recording.hpp"
 #include "gnss_ins/runs/pass.hpp"
@@ -77,8 +78,9 @@ std::vector<runs::outage> parse_outages(const std::string& text, const data::rec
 }
 
 /// The progress of the filters' passes on stderr: a bar redrawn in place on a terminal, and
-/// otherwise (a log, a pipe, CTest) one line per filter at each quarter, so that a long run in
-/// the background still says how far it is.
+/// otherwise (a log, a pipe, CTest) one line per filter at each tenth of the recording, so that a
+/// long run in the background still says how far it is (a pass takes seconds, so a tenth comes
+/// well within 30 s).
 class progress {
  public:
   explicit progress(std::vector<std::string> filters)
@@ -99,10 +101,10 @@ class progress {
       }
       std::fprintf(stderr, "\r  %s", line.c_str());
     } else {
-      const int quarter = static_cast<int>(fraction * 4 + 1e-9);
-      if (quarter > reported_[i]) {
-        reported_[i] = quarter;
-        std::fprintf(stderr, "  %s: %d %% of the recording\n", filters_[i].c_str(), 25 * quarter);
+      const int tenth = static_cast<int>(fraction * 10 + 1e-9);
+      if (tenth > reported_[i]) {
+        reported_[i] = tenth;
+        std::fprintf(stderr, "  %s: %d %% of the recording\n", filters_[i].c_str(), 10 * tenth);
       }
     }
     std::fflush(stderr);
@@ -201,7 +203,7 @@ int run(int argc, char** argv) {
   options.fuse_velocity = !no_velocity;
   options.scale_factors = scale_factors;
 
-  app::result_folder folder(out_arg, force);
+  kf_examples::result_folder folder(out_arg, force);
   std::fprintf(stderr, "kf-gnss-ins: %s (%zu GNSS epochs, %zu IMU samples, %zu outages), %s%s\n",
                dir.string().c_str(), recording.gnss.size(), recording.imu.size(),
                options.outages.size(), filter_arg.c_str(), smooth ? ", smoothed" : "");
@@ -303,7 +305,9 @@ int main(int argc, char** argv) {
   } catch (const app::usage_error& e) {
     std::fprintf(stderr, "kf-gnss-ins: %s\n", e.what());
     return 2;
-
+  } catch (const kf_examples::folder_error& e) {
+    std::fprintf(stderr, "kf-gnss-ins: %s\n", e.what());
+    return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "kf-gnss-ins: %s\n", e.what());
     return 1;

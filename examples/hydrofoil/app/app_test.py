@@ -39,6 +39,22 @@ STATE_KEYS = {"dK", "dpsi", "dtheta", "dvN", "dvh", "dvE", "dphi", "dh", "dlambd
 failures = []
 
 
+# A progress line, as kf-hydrofoil writes one on stderr off a terminal (every tenth of the runs
+# or every 30 s).
+PROGRESS = re.compile(r"^kf-hydrofoil( shard \d+/\d+)?: \d+/\d+ runs \(\d+ %\), \d+ s"
+                      r"(, about \d+ s left)?$")
+
+
+def progress_lines(err):
+    """The progress lines of stderr, or None if it holds anything else."""
+    lines = [l for l in err.splitlines() if l.strip()]
+    return lines if all(PROGRESS.match(l) for l in lines) else None
+
+
+def progress_only(err):
+    return progress_lines(err) is not None
+
+
 def check(ok, what):
     if not ok:
         failures.append(what)
@@ -116,7 +132,7 @@ def errors(app):
         if os.geteuid() != 0:  # root writes everywhere: only an unprivileged user can test this
             locked = os.path.join(tmp, "locked")
             os.mkdir(locked, 0o555)
-            bad_out.append((locked, "not writable"))
+            bad_out.append((locked, "exists"))
             bad_out.append((os.path.join(locked, "sub"), "cannot create"))
         for folder, expected in bad_out:
             rc, out, err = run(app, ["--runs", "1", "--out", folder])
@@ -151,7 +167,10 @@ def e2e(app):
         args = ["--scenario", "fast", "--filter", "article", "--runs", "2"]
         rc, out, err = run(app, args + ["--threads", "2", "--out", a])
         check(rc == 0, "run 1: exit code %d, stderr %r" % (rc, err))
-        check(err == "", "run 1: stderr not empty (no progress bar off a terminal): %r" % err)
+        # Off a terminal the progress comes as lines: one per tenth of the 2 runs, the last at 100 %.
+        lines = progress_lines(err)
+        check(lines is not None and len(lines) == 2 and "2/2 runs (100 %)" in lines[-1],
+              "run 1: stderr is not the progress lines of 2 runs: %r" % err)
         check("article" in out and "required" in out, "run 1: no result table on stdout")
         check(sorted(os.listdir(a)) == ["summary.json", "timeseries_article.csv"],
               "run 1: files %s" % sorted(os.listdir(a)))
@@ -186,6 +205,26 @@ def e2e(app):
         check(comparable(s) == comparable(s1), "--threads 1 and 2 give different summaries")
         with open(os.path.join(b, "timeseries_article.csv"), newline="") as f:
             check(list(csv.reader(f)) == rows, "--threads 1 and 2 give different CSVs")
+
+        # The folder is one unit: an existing --out is refused without --force and left as it
+        # was; with --force it is replaced as a whole, so an older run's file does not stay beside
+        # the new summary.json (the old app wrote into the folder and left it there).
+        with open(os.path.join(b, "timeseries_ekf.csv"), "w") as f:
+            f.write("an older run's time series\n")
+        files_before = sorted(os.listdir(b))
+        summary_before = read(os.path.join(b, "summary.json"))
+        rc, out, err = run(app, args + ["--out", b])
+        check(rc == 2 and "--force" in err and len(err.strip().splitlines()) == 1 and out == "",
+              "an existing --out without --force: exit %d, stderr %r" % (rc, err))
+        check(sorted(os.listdir(b)) == files_before and
+              read(os.path.join(b, "summary.json")) == summary_before,
+              "the refused run changed the folder")
+        rc, out, err = run(app, args + ["--force", "--out", b])
+        check(rc == 0, "--force: exit code %d, stderr %r" % (rc, err))
+        check(sorted(os.listdir(b)) == ["summary.json", "timeseries_article.csv"],
+              "--force: the folder holds %s (an older run's file kept?)" % sorted(os.listdir(b)))
+        check(not [n for n in os.listdir(tmp) if ".staging." in n],
+              "a staging folder left beside the results: %s" % os.listdir(tmp))
 
         # --budget: budget.json splits the trim, height and AoA variance at the end of cruise
         # into sources whose shares sum to 1.
@@ -233,19 +272,19 @@ def campaign(app, tmp, label, args, n, shard_threads):
     the shards in reverse order and checks that the merge wrote the single run's files."""
     single = os.path.join(tmp, label + "-single")
     rc, out_single, err = run(app, args + ["--threads", str(max(shard_threads)), "--out", single])
-    check(rc == 0 and err == "", "%s single: exit %d, stderr %r" % (label, rc, err))
+    check(rc == 0 and progress_only(err), "%s single: exit %d, stderr %r" % (label, rc, err))
     dirs = []
     for i in range(n):
         d = os.path.join(tmp, "%s-shard%d" % (label, i))
         rc, out, err = run(app, args + ["--shard", "%d/%d" % (i, n),
                                         "--threads", str(shard_threads[i]), "--out", d])
-        check(rc == 0 and err == "", "%s shard %d/%d: exit %d, stderr %r" % (label, i, n, rc, err))
+        check(rc == 0 and progress_only(err), "%s shard %d/%d: exit %d, stderr %r" % (label, i, n, rc, err))
         check("shard %d/%d" % (i, n) in out and "Cruise" not in out,
               "%s shard %d/%d: stdout %r" % (label, i, n, out))
         dirs.append(d)
     merged = os.path.join(tmp, label + "-merged")
     rc, out_merged, err = run(app, ["merge"] + dirs[::-1] + ["--out", merged])
-    check(rc == 0 and err == "", "%s merge: exit %d, stderr %r" % (label, rc, err))
+    check(rc == 0 and progress_only(err), "%s merge: exit %d, stderr %r" % (label, rc, err))
     check("merged from %d shards" % n in out_merged, "%s merge: stdout %r" % (label, out_merged))
     check(table(out_merged) == table(out_single) and table(out_single),
           "%s: the merge prints another table than the single run" % label)
@@ -484,10 +523,10 @@ def jump(app, tmp):
     latitude error stays small; without it the estimate follows the jump."""
     gated, free = os.path.join(tmp, "jump-gate"), os.path.join(tmp, "jump")
     rc, stdout, err = run(app, ["--filter", "all", "--gate", "0.999"] + JUMP + ["--out", gated])
-    check(rc == 0 and err == "", "jump with the gate: exit %d %r" % (rc, err))
+    check(rc == 0 and progress_only(err), "jump with the gate: exit %d %r" % (rc, err))
     check("GNSS jump 680:60:500, NIS gate 0.999" in stdout, "jump run: stdout %r" % stdout)
     rc, _, err = run(app, ["--filter", "all"] + JUMP + ["--out", free])
-    check(rc == 0 and err == "", "jump without the gate: exit %d %r" % (rc, err))
+    check(rc == 0 and progress_only(err), "jump without the gate: exit %d %r" % (rc, err))
     with_gate, without = summary_results(gated), summary_results(free)
     for f in FILTERS:
         g, n = with_gate[f]["updates"]["gnss"], without[f]["updates"]["gnss"]

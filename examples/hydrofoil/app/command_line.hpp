@@ -48,12 +48,14 @@ struct app_options : campaign {
   bool budget = false;              ///< --budget: also write budget.json (runs/budget.hpp)
   std::optional<shard_spec> shard;  ///< only this slice of the runs (--shard i/n)
   std::filesystem::path out = "out";
+  bool force = false;  ///< --force: replace an existing --out folder (otherwise refused)
 };
 
 /// `kf-hydrofoil merge SHARD_DIR... --out DIR`: the shard folders of one campaign.
 struct merge_options {
   std::vector<std::filesystem::path> shards;
   std::filesystem::path out = "out";
+  bool force = false;  ///< --force: replace an existing --out folder
 };
 
 /// What one invocation does: a run (the whole Monte Carlo or one shard of it), or a merge.
@@ -262,8 +264,11 @@ inline std::optional<invocation> parse_command_line(int argc, const char* const*
   cli.add_option("--shard", shard_text,
                  "i/n: run only the jobs j with j mod n == i (0 <= i < n) and write shard.json "
                  "for 'kf-hydrofoil merge'");
-  cli.add_option("--out", out_text, "output folder (created; files replaced atomically)")
+  cli.add_option("--out", out_text,
+                 "output folder, written as one unit (a new folder; an existing one only with "
+                 "--force)")
       ->capture_default_str();
+  cli.add_flag("--force", o.force, "replace the --out folder if it exists (all of it, at the end)");
 
   std::vector<std::string> shard_texts;
   std::string merge_out_text = "out";
@@ -273,8 +278,12 @@ inline std::optional<invocation> parse_command_line(int argc, const char* const*
       "time series and sweep.json of the single-machine run");
   merge->add_option("DIR", shard_texts,
                     "the shard folders: the --out of every --shard i/n run of the campaign");
-  merge->add_option("--out", merge_out_text, "output folder (created; files replaced atomically)")
+  merge
+      ->add_option("--out", merge_out_text,
+                   "output folder, written as one unit (a new folder; an existing one only with "
+                   "--force)")
       ->capture_default_str();
+  merge->add_flag("--force", m.force, "replace the --out folder if it exists");
 
   try {
     cli.parse(argc, argv);
@@ -288,8 +297,9 @@ inline std::optional<invocation> parse_command_line(int argc, const char* const*
   if (merge->parsed()) {
     for (const CLI::Option* opt : cli.get_options()) {
       if (opt->count() == 0) continue;
-      if (opt->get_name() == "--out")
-        throw usage_error("merge: give --out after merge (kf-hydrofoil merge DIR... --out DIR)");
+      if (opt->get_name() == "--out" || opt->get_name() == "--force")
+        throw usage_error("merge: give " + opt->get_name() +
+                          " after merge (kf-hydrofoil merge DIR... --out DIR)");
       throw usage_error("merge takes the options of the shards from their shard.json: " +
                         opt->get_name() + " cannot be given with merge");
     }

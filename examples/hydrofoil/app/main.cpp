@@ -18,10 +18,10 @@
 #include <variant>
 #include <vector>
 
+#include "common/result_folder.hpp"
 #include "hydrofoil/app/budget_report.hpp"
 #include "hydrofoil/app/command_line.hpp"
 #include "hydrofoil/app/csv.hpp"
-#include "hydrofoil/app/output_dir.hpp"
 #include "hydrofoil/app/progress.hpp"
 #include "hydrofoil/app/report.hpp"
 #include "hydrofoil/runs/campaign.hpp"
@@ -60,7 +60,8 @@ std::string describe(const app_options& o) {
   return s + ") per case";
 }
 
-void print_written(const output_dir& out, const std::vector<std::string>& written, double wall) {
+void print_written(const kf_examples::result_folder& out, const std::vector<std::string>& written,
+                   double wall) {
   std::cout << "wrote " << out.target().string() << "/{";
   for (std::size_t i = 0; i < written.size(); ++i) std::cout << (i ? "," : "") << written[i];
   std::cout << "} in " << fixed(wall, 0, 1) << " s\n";
@@ -106,8 +107,8 @@ nlohmann::ordered_json summary_json(const app_options& o, const std::string& com
 /// Writes the files of a complete Monte Carlo (sweep.json or the time series, then
 /// summary.json), commits them and prints the result table. `write_ts(c, path)` writes the CSV
 /// of case c's first seed. The same for a single-machine run and a merge.
-void write_results(output_dir& out, const app_options& o, const std::string& command,
-                   const std::vector<case_outcome>& results,
+void write_results(kf_examples::result_folder& out, const app_options& o,
+                   const std::string& command, const std::vector<case_outcome>& results,
                    const std::function<void(std::size_t, const std::filesystem::path&)>& write_ts,
                    std::chrono::steady_clock::time_point start, const std::string& heading) {
   nlohmann::ordered_json summary = summary_json(o, command, results);
@@ -115,24 +116,24 @@ void write_results(output_dir& out, const app_options& o, const std::string& com
   if (o.sweep) {
     nlohmann::ordered_json sweep = nlohmann::ordered_json::array();
     for (const case_outcome& c : results) sweep.push_back(sweep_json(c));
-    write_json(out.staged("sweep.json"), sweep);
+    write_json(out.path("sweep.json"), sweep);
     written.push_back("sweep.json");
   } else {
     for (std::size_t c = 0; c < results.size(); ++c) {
       const std::string file = timeseries_file(results[c].spec.filter);
-      write_ts(c, out.staged(file));
+      write_ts(c, out.path(file));
       written.push_back(file);
     }
   }
   std::optional<budget_result> budget;
   if (o.budget) {
     budget = error_budget_along_truth(first_run(o, o.trajectory, o.speed_log));
-    write_json(out.staged("budget.json"), budget_json(*budget));
+    write_json(out.path("budget.json"), budget_json(*budget));
     written.push_back("budget.json");
   }
   summary["wall_time_s"] =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  write_json(out.staged("summary.json"), summary);  // last: its presence means a complete set
+  write_json(out.path("summary.json"), summary);  // last: its presence means a complete set
   written.push_back("summary.json");
   out.commit();
 
@@ -152,7 +153,7 @@ void write_results(output_dir& out, const app_options& o, const std::string& com
 int run_shard(const app_options& o, const std::vector<case_spec>& cases, const std::string& command,
               std::chrono::steady_clock::time_point start) {
   const shard_spec shard = *o.shard;
-  output_dir out(o.out);
+  kf_examples::result_folder out(o.out, o.force);
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
 
@@ -170,7 +171,7 @@ int run_shard(const app_options& o, const std::vector<case_spec>& cases, const s
     for (std::size_t c = 0; c < cases.size(); ++c) {
       if (!records.first[c]) continue;
       const std::string file = timeseries_file(cases[c].filter);
-      write_timeseries_csv(out.staged(file), *records.first[c]);
+      write_timeseries_csv(out.path(file), *records.first[c]);
       timeseries.push_back({{"case", c}, {"file", file}});
       written.push_back(file);
     }
@@ -182,7 +183,7 @@ int run_shard(const app_options& o, const std::vector<case_spec>& cases, const s
         shard_record(cases[jb.c], jb, records.summaries[jb.c][static_cast<std::size_t>(jb.i)]));
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  write_shard_file(out.staged(shard_file_name),
+  write_shard_file(out.path(shard_file_name),
                    shard_header(shard, canonical_args(o), o.threads, command,
                                 all_jobs(cases).size(), timeseries, wall),
                    lines);
@@ -205,7 +206,7 @@ int run_merge(const merge_options& m, const std::string& command,
   static_cast<campaign&>(o) = merged.options;
   o.threads = merged.threads;
   o.out = m.out;
-  output_dir out(m.out);
+  kf_examples::result_folder out(m.out, m.force);
   const std::vector<case_outcome> results = combine_cases(merged.cases, std::move(merged.records));
   write_results(
       out, o, command, results,
@@ -237,7 +238,8 @@ int run(int argc, char** argv) {
                       std::to_string(total) + (total == 1 ? " shard" : " shards"));
   if (o.shard) return run_shard(o, cases, command, start);
 
-  output_dir out(o.out);  // creates and probes the folder before the long computation
+  // Checks the folder and stages it before the long computation.
+  kf_examples::result_folder out(o.out, o.force);
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
 
@@ -262,6 +264,9 @@ int main(int argc, char** argv) {
   try {
     return run(argc, argv);
   } catch (const usage_error& e) {
+    std::cerr << "kf-hydrofoil: error: " << e.what() << " (see kf-hydrofoil --help)\n";
+    return 2;
+  } catch (const kf_examples::folder_error& e) {
     std::cerr << "kf-hydrofoil: error: " << e.what() << " (see kf-hydrofoil --help)\n";
     return 2;
   } catch (const interrupted&) {

@@ -5,6 +5,7 @@
 // short tables printed against the article's requirements.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <cstdio>
 #include <nlohmann/json.hpp>
@@ -151,9 +152,14 @@ inline std::string padded(const std::string& s, std::size_t width) {
 }
 
 /// The cruise table of a scenario run, one row per filter.
+/// Below this many runs a NEES is a rough figure, and the table says so.
+inline constexpr int nees_runs_for_comparison = 20;
+
 inline void print_cases(std::ostream& os, const std::vector<case_outcome>& cases) {
-  os << "Cruise 120-1080 s: filter 1 sigma (RMS over runs), RMS of the actual error, NEES "
-        "(mean e^2/sigma^2)\n";
+  int runs = 0;
+  for (const case_outcome& c : cases) runs = std::max(runs, static_cast<int>(c.stats.runs));
+  os << "Cruise 120-1080 s, " << runs << (runs == 1 ? " run" : " runs")
+     << ": filter 1 sigma (RMS over runs), RMS of the actual error, NEES (mean e^2/sigma^2)\n";
   os << "           |      trim [deg]      |      height [m]      |      AoA [deg]       |\n";
   os << "filter     | sigma    RMS   NEES  | sigma    RMS   NEES  | sigma    RMS   NEES  | "
         "requirements\n";
@@ -176,6 +182,12 @@ inline void print_cases(std::ostream& os, const std::vector<case_outcome>& cases
   os << "required   |" << fixed(required_trim_deg, 6, 3) << "               |"
      << fixed(required_height_m, 6, 3) << "               |" << fixed(required_aoa_deg, 6, 3)
      << "               | (1 sigma)\n";
+  if (runs < nees_runs_for_comparison)
+    os << "note: the NEES is from " << runs << (runs == 1 ? " run" : " runs")
+       << "; the errors are correlated over minutes, so a run gives few independent samples and "
+          "below "
+       << nees_runs_for_comparison << " runs the NEES varies widely from seed to seed: run --runs "
+       << nees_runs_for_comparison << " or more before comparing it with docs/hydrofoil.md\n";
 }
 
 /// The 1 Hz updates per run (the mean over the runs), one row per case: printed when a fault or
