@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <iterator>
+#include <limits>
 #include <optional>
 #include <ostream>
 #include <sstream>
@@ -40,6 +41,16 @@ inline constexpr double max_jump_m = 100000.0;
 
 /// Highest constant speed accepted by --scenario const:U (the FAST cruise is 18 m/s).
 inline constexpr double max_constant_speed = 30.0;
+
+/// The --sigma-hm range: from 1 mm (the pseudo-measurement's R = σ² far below the sensors' own
+/// noise, which keeps its square well inside double) to 1 km (the height effectively free);
+/// docs/hydrofoil.md's sensitivity runs 0.1 ... 50 m.
+inline constexpr double min_sigma_hm = 1e-3;
+inline constexpr double max_sigma_hm = 1e3;
+
+/// --threads above this many per core is refused: more only adds switching, and a SIGINT is then
+/// honoured late.
+inline constexpr unsigned max_threads_per_core = 4;
 
 /// Everything the command line decides: the campaign (what is computed) and how this invocation
 /// runs it (threads, budget, shard, output folder).
@@ -91,6 +102,53 @@ inline std::optional<double> parse_number(const std::string& text) {
   const auto [end, ec] = std::from_chars(b, e, v);
   if (text.empty() || ec != std::errc{} || end != e || !std::isfinite(v)) return std::nullopt;
   return v;
+}
+
+/// A whole number written in decimal digits only, the whole of `text` (no sign, blank, "0x" or
+/// exponent), below 2⁶³; nothing otherwise (so "0x10", "1e3", "" and "-2" are not numbers).
+inline std::optional<long long> parse_whole(const std::string& text) {
+  if (text.empty() || text.size() > 18) return std::nullopt;
+  for (char c : text)
+    if (c < '0' || c > '9') return std::nullopt;
+  long long v = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (ec != std::errc{} || end != text.data() + text.size()) return std::nullopt;
+  return v;
+}
+
+/// The edit distance between two option names (for "did you mean").
+inline std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = up;
+    }
+  }
+  return row[b.size()];
+}
+
+/// " (did you mean --NAME?)" for the option of `app` nearest to `given`, when one is within two
+/// edits or `given` is the start of exactly one; "" otherwise.
+inline std::string did_you_mean(const CLI::App& app, const std::string& given) {
+  std::string key = given.substr(0, given.find('='));
+  std::string best;
+  std::size_t best_distance = 3, prefixed = 0;
+  std::string prefix_match;
+  for (const CLI::Option* opt : app.get_options()) {
+    for (const std::string& n : opt->get_lnames()) {
+      const std::string candidate = "--" + n;
+      const std::size_t d = edit_distance(key, candidate);
+      if (d < best_distance) best_distance = d, best = candidate;
+      if (key.size() > 2 && candidate.rfind(key, 0) == 0) ++prefixed, prefix_match = candidate;
+    }
+  }
+  if (best.empty() && prefixed == 1) best = prefix_match;
+  return best.empty() ? "" : " (did you mean " + best + "?)";
 }
 
 /// The numbers of "a:b:…" (exactly `count` of them); nothing when the text is not that.
@@ -208,8 +266,7 @@ inline std::optional<invocation> parse_command_line(int argc, const char* const*
   std::string scenario_text = "fast", F_text = "coupled", reading_text = "A";
   std::vector<std::string> filter_texts{"article"};
   std::string out_text = "out";
-  long long runs = 1;
-  long long threads = 0;
+  std::string runs_text = "1", threads_text = "0";
   std::string seed_text = "1";
   std::string shard_text;
   std::vector<std::string> outage_texts, jump_texts;
@@ -223,11 +280,14 @@ inline std::optional<invocation> parse_command_line(int argc, const char* const*
                            ->capture_default_str();
   cli.add_option("--filter", filter_texts,
                  "article, ekf, ukf, sr-ekf, sr-ukf or all; a comma-separated list runs several")
-      ->delimiter(',')
+      ->allow_extra_args(false)  // one word per --filter, split at commas below (CLI11's own
+                                 // delimiter would take `--filter , --out X`'s --out as a name)
       ->capture_default_str();
   auto* log_opt =
       cli.add_flag("--speed-log", o.speed_log, "add the speed log (ЛАГ) to the 1 Hz update");
-  cli.add_option("--runs", runs, "Monte Carlo runs over the seeds seed, seed+1, ...")
+  cli.add_option("--runs", runs_text,
+                 "Monte Carlo runs over the seeds seed, seed+1, ... (1 ... "
+                 "100000)")
       ->capture_default_str();
   cli.add_option("--seed", seed_text, "first seed (0 ... 2^64 - 1)")->capture_default_str();
   cli.add_flag("--sweep", o.sweep,
@@ -255,7 +315,9 @@ inline std::optional<invocation> parse_command_line(int argc, const char* const*
                  "NIS gate of every update: reject it when its NIS exceeds the P-quantile of "
                  "chi-square (0 < P < 1, e.g. 0.999); default: no gate")
       ->type_name("P");
-  cli.add_option("--threads", threads, "worker threads (0: all cores)")->capture_default_str();
+  cli.add_option("--threads", threads_text,
+                 "worker threads: 0 for all cores, or 1 ... 4 x the cores")
+      ->capture_default_str();
   auto* budget_opt = cli.add_flag(
       "--budget", o.budget,
       "also write budget.json: what sets the trim, height and AoA errors at the end of cruise "
@@ -290,6 +352,20 @@ inline std::optional<invocation> parse_command_line(int argc, const char* const*
   } catch (const CLI::CallForHelp&) {
     out << cli.help();
     return std::nullopt;
+  } catch (const CLI::ExtrasError& e) {
+    // An unknown option: name the nearest known one when there is one.
+    std::string hint;
+    for (int i = 1; i < argc && hint.empty(); ++i) {
+      const std::string a = argv[i];
+      if (a.rfind("--", 0) != 0) continue;
+      const CLI::App& where = merge->parsed() ? *merge : cli;
+      bool known = false;
+      for (const CLI::Option* opt : where.get_options())
+        for (const std::string& n : opt->get_lnames())
+          known = known || a.substr(0, a.find('=')) == "--" + n;
+      if (!known) hint = did_you_mean(where, a);
+    }
+    throw usage_error(std::string(e.what()) + hint);
   } catch (const CLI::ParseError& e) {
     throw usage_error(e.what());
   }
@@ -319,7 +395,21 @@ inline std::optional<invocation> parse_command_line(int argc, const char* const*
   if (!o.sweep) o.trajectory = parse_scenario(scenario_text);
 
   o.filters.clear();
-  for (const std::string& t : filter_texts) {
+  std::vector<std::string> filter_names;
+  for (const std::string& text : filter_texts) {
+    std::size_t begin = 0;
+    for (;;) {
+      const std::size_t comma = text.find(',', begin);
+      filter_names.push_back(text.substr(begin, comma - begin));
+      if (comma == std::string::npos) break;
+      begin = comma + 1;
+    }
+  }
+  for (const std::string& t : filter_names) {
+    if (t.empty())
+      throw usage_error(
+          "--filter: an empty name in the list; use article, ekf, ukf, sr-ekf, "
+          "sr-ukf or all, separated by commas");
     if (t == "all") {
       o.filters.assign(std::begin(all_filters), std::end(all_filters));
       continue;
@@ -337,16 +427,25 @@ inline std::optional<invocation> parse_command_line(int argc, const char* const*
   }
   if (o.filters.empty()) throw usage_error("--filter: no filter given");
 
-  if (runs < 1)
-    throw usage_error("--runs " + std::to_string(runs) + ": at least one run is needed");
-  if (runs > 100000) throw usage_error("--runs " + std::to_string(runs) + ": at most 100000 runs");
-  o.runs = static_cast<int>(runs);
+  {
+    const std::optional<long long> runs = parse_whole(runs_text);
+    if (!runs || *runs < 1 || *runs > 100000)
+      throw usage_error("--runs '" + runs_text +
+                        "': use a whole number of runs from 1 to 100000, in decimal digits");
+    o.runs = static_cast<int>(*runs);
+  }
   {
     const char* b = seed_text.data();
     const char* e = b + seed_text.size();
     const auto [end, ec] = std::from_chars(b, e, o.seed);
-    if (seed_text.empty() || ec != std::errc{} || end != e)
-      throw usage_error("--seed " + seed_text + ": not a non-negative integer below 2^64");
+    bool digits = !seed_text.empty();
+    for (char c : seed_text) digits = digits && c >= '0' && c <= '9';
+    if (!digits || ec != std::errc{} || end != e)
+      throw usage_error("--seed '" + seed_text +
+                        "': use a whole number from 0 to 2^64 - 1, in decimal digits");
+    if (o.seed > std::numeric_limits<std::uint64_t>::max() - static_cast<std::uint64_t>(o.runs))
+      throw usage_error("--seed '" + seed_text + "': with --runs " + std::to_string(o.runs) +
+                        " the seeds would pass 2^64 - 1 and wrap; use a smaller seed");
   }
 
   if (F_text == "coupled")
@@ -369,16 +468,25 @@ inline std::optional<invocation> parse_command_line(int argc, const char* const*
   else
     throw usage_error("--reading " + reading_text + ": use A or B");
 
-  if (!(std::isfinite(o.sigma_hm) && o.sigma_hm > 0))
-    throw usage_error("--sigma-hm must be a positive number of metres");
+  if (!(std::isfinite(o.sigma_hm) && o.sigma_hm >= min_sigma_hm && o.sigma_hm <= max_sigma_hm))
+    throw usage_error("--sigma-hm " + shortest(o.sigma_hm) + ": use a sigma from " +
+                      shortest(min_sigma_hm) + " to " + shortest(max_sigma_hm) +
+                      " m (its square is the pseudo-measurement's R)");
 
   for (const std::string& t : outage_texts) o.faults.outages.push_back(parse_outage(t));
   for (const std::string& t : jump_texts) o.faults.jumps.push_back(parse_jump(t));
   if (cli.count("--gate") > 0) o.gate_probability = parse_gate(gate_text);
 
-  if (threads < 0) throw usage_error("--threads must be positive");
-  const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
-  o.threads = threads == 0 ? cores : static_cast<unsigned>(std::min<long long>(threads, 1024));
+  {
+    const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+    const std::optional<long long> threads = parse_whole(threads_text);
+    if (!threads || *threads > static_cast<long long>(max_threads_per_core * cores))
+      throw usage_error("--threads '" + threads_text + "': use 0 for all cores, or 1 to " +
+                        std::to_string(max_threads_per_core * cores) + " (" +
+                        std::to_string(max_threads_per_core) + " x the " + std::to_string(cores) +
+                        " cores)");
+    o.threads = *threads == 0 ? cores : static_cast<unsigned>(*threads);
+  }
 
   if (cli.count("--shard") > 0) o.shard = parse_shard(shard_text);
   if (o.budget && o.shard)
