@@ -19,10 +19,12 @@ import json
 import os
 import re
 import shutil
+import signal
 import struct
 import subprocess
 import sys
 import tempfile
+import time
 
 PART_C_KEYS = [
     "scenario", "filter", "speed_log", "runs", "seed",
@@ -237,6 +239,28 @@ def e2e(app):
               "--force: the folder holds %s (an older run's file kept?)" % sorted(os.listdir(b)))
         check(not [n for n in os.listdir(tmp) if ".staging." in n],
               "a staging folder left beside the results: %s" % os.listdir(tmp))
+
+        # Every signal that ends a run cleans up the same way (SIGHUP: a closed ssh session;
+        # SIGPIPE: a closed pipe): exit code 130, one line, no folder and no staging folder left.
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP, signal.SIGPIPE):
+            target = os.path.join(tmp, "signalled")
+            p = subprocess.Popen([app, "--scenario", "fast", "--filter", "all", "--runs", "20",
+                                  "--out", target], stdout=subprocess.PIPE,
+                                 stderr=subprocess.PIPE, text=True)
+            # The run is under way once its staging folder exists (the handlers follow at once).
+            deadline = time.time() + 60
+            while time.time() < deadline and p.poll() is None and \
+                    not [n for n in os.listdir(tmp) if n.startswith(".signalled.staging.")]:
+                time.sleep(0.01)
+            time.sleep(0.2)
+            p.send_signal(sig)
+            _, err = p.communicate(timeout=300)
+            name = signal.Signals(sig).name
+            check(p.returncode == 130 and "interrupted" in err,
+                  "%s: exit code %d, stderr %r" % (name, p.returncode, err[-300:]))
+            check(not os.path.exists(target) and
+                  not [n for n in os.listdir(tmp) if n.startswith(".signalled")],
+                  "%s: left behind %s" % (name, sorted(os.listdir(tmp))))
 
         # --budget: budget.json splits the trim, height and AoA variance at the end of cruise
         # into sources whose shares sum to 1.

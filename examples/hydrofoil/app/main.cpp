@@ -39,6 +39,13 @@ static_assert(std::atomic<bool>::is_always_lock_free, "the signal handler needs 
 
 extern "C" void on_signal(int) { stop_requested.store(true); }
 
+/// Every signal that ends a run ends it the same way: the stop flag, so that the runs under way
+/// stop, the result folder's staging is removed and the exit code is 130. SIGHUP is a closed
+/// terminal or ssh session, SIGPIPE a closed pipe on stdout or stderr.
+void stop_on_signals() {
+  for (int s : {SIGINT, SIGTERM, SIGHUP, SIGPIPE}) std::signal(s, on_signal);
+}
+
 void write_json(const std::filesystem::path& path, const nlohmann::ordered_json& j) {
   std::ofstream f(path);
   f << j.dump(2) << '\n';
@@ -127,7 +134,9 @@ void write_results(kf_examples::result_folder& out, const app_options& o,
   }
   std::optional<budget_result> budget;
   if (o.budget) {
-    budget = error_budget_along_truth(first_run(o, o.trajectory, o.speed_log));
+    run_options along_truth = first_run(o, o.trajectory, o.speed_log);
+    along_truth.stop = &stop_requested;  // a SIGINT during the budget is honoured too
+    budget = error_budget_along_truth(along_truth);
     write_json(out.path("budget.json"), budget_json(*budget));
     written.push_back("budget.json");
   }
@@ -154,8 +163,7 @@ int run_shard(const app_options& o, const std::vector<case_spec>& cases, const s
               std::chrono::steady_clock::time_point start) {
   const shard_spec shard = *o.shard;
   kf_examples::result_folder out(o.out, o.force);
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  stop_on_signals();
 
   const std::vector<job> jobs = shard_jobs(cases, shard);
   run_records records(cases);
@@ -207,6 +215,7 @@ int run_merge(const merge_options& m, const std::string& command,
   o.threads = merged.threads;
   o.out = m.out;
   kf_examples::result_folder out(m.out, m.force);
+  stop_on_signals();
   const std::vector<case_outcome> results = combine_cases(merged.cases, std::move(merged.records));
   write_results(
       out, o, command, results,
@@ -240,8 +249,7 @@ int run(int argc, char** argv) {
 
   // Checks the folder and stages it before the long computation.
   kf_examples::result_folder out(o.out, o.force);
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  stop_on_signals();
 
   std::vector<case_outcome> results;
   {

@@ -41,6 +41,7 @@ inline run_result simulate(const run_options& o) {
   out.epochs.reserve(static_cast<std::size_t>(last / steps_per_epoch));
 
   for (int k = 1; k <= last; ++k) {
+    check_stop(o, k);
     truth.advance();
     const truth_sample& ts = truth.sample();
     nav.step(instruments.measure(ts));

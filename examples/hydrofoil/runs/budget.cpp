@@ -74,6 +74,7 @@ budget_result error_budget_along_truth(const run_options& o) {
   vec3 W_sum = vec3::Zero();
   int W_count = 0;
   for (int k = 1; k <= last; ++k) {
+    check_stop(o, k);
     truth.advance();
     const truth_sample& ts = truth.sample();
     W_sum += ts.W;

@@ -106,6 +106,7 @@ run_result simulate_kf(const run_options& o) {
   imu_block block;
   block.previous = world.m0;
   for (int k = 1; k <= last; ++k) {
+    check_stop(o, k);
     truth.advance();
     const truth_sample& ts = truth.sample();
     block.push(instruments.measure(ts));

@@ -261,13 +261,9 @@ struct run_records {
   }
 };
 
-/// Thrown by run_jobs when `stop` was raised (an interrupt): nothing is reported.
-struct interrupted : std::exception {
-  const char* what() const noexcept override { return "interrupted"; }
-};
-
 /// Runs `jobs` of `cases` on `threads` threads. `done` is called (serialised) after each run;
-/// when `stop` becomes true the workers stop taking runs and run_jobs throws `interrupted`.
+/// when `stop` becomes true the runs under way stop at their next check (run.hpp), the workers
+/// take no more, and run_jobs throws `interrupted`.
 /// The first exception of any run is rethrown after all workers have joined.
 inline run_records run_jobs(const std::vector<case_spec>& cases, const std::vector<job>& jobs,
                             unsigned threads, const std::function<void()>& done,
@@ -287,6 +283,7 @@ inline run_records run_jobs(const std::vector<case_spec>& cases, const std::vect
       try {
         run_options o = cs.options;
         o.seed = cs.options.seed + static_cast<std::uint64_t>(jobs[j].i);
+        o.stop = &stop;  // a long run stops inside, not only between runs
         const auto t0 = std::chrono::steady_clock::now();
         run_result r = run_filter(cs.filter, o);
         const auto t1 = std::chrono::steady_clock::now();
@@ -296,6 +293,8 @@ inline run_records run_jobs(const std::vector<case_spec>& cases, const std::vect
         if (jobs[j].i == 0) records.first[jobs[j].c] = std::move(r);
         const std::lock_guard<std::mutex> lock(report_mutex);
         if (done) done();
+      } catch (const interrupted&) {
+        return;  // the stop flag is up: run_jobs throws below
       } catch (...) {
         const std::lock_guard<std::mutex> lock(report_mutex);
         if (!failure) failure = std::current_exception();

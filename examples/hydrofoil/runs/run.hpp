@@ -7,9 +7,11 @@
 // no I/O.
 #pragma once
 
+#include <atomic>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <exception>
 #include <vector>
 
 #include "hydrofoil/article/error_model.hpp"
@@ -34,7 +36,22 @@ struct run_options {
   gnss_faults faults;     ///< GNSS outages and position jumps (none: the fault-free run)
   /// NIS gate of every update: 0 (off) or p in (0, 1), kf::filter_options::gate_probability.
   double gate_probability = 0;
+  /// Raised by a signal (SIGINT, SIGTERM, SIGHUP, SIGPIPE): the run stops within ~10 s of
+  /// simulated time by throwing `interrupted` (no result), instead of finishing first.
+  const std::atomic<bool>* stop = nullptr;
 };
+
+/// Thrown when a run or a campaign stops at a raised stop flag: nothing is reported.
+struct interrupted : std::exception {
+  const char* what() const noexcept override { return "interrupted"; }
+};
+
+/// Throws `interrupted` when the run's stop flag is raised. The simulation loops call it every
+/// 1024 IMU steps (10 s of the simulated run, milliseconds of the real one).
+inline void check_stop(const run_options& o, int step) {
+  if ((step & 1023) == 0 && o.stop != nullptr && o.stop->load(std::memory_order_relaxed))
+    throw interrupted{};
+}
 
 /// One 1 Hz epoch, after the update and the feedback. Angles in rad, SI units.
 struct epoch {
