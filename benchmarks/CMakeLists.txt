@@ -14,6 +14,10 @@ foreach(source ${bench_sources})
     continue()
   endif()
   add_executable(${name} ${source})
+  if(name STREQUAL "linear_bench")  # one translation unit per filter, built in parallel
+    target_sources(${name} PRIVATE linear/ekf.cpp linear/ukf.cpp linear/sr_ekf.cpp linear/sr_ukf.cpp)
+    target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  endif()
   target_link_libraries(${name} PRIVATE kf::kf kf_warnings benchmark::benchmark benchmark::benchmark_main)
   if(name MATCHES "^(hydrofoil|scenario)_bench$")
     target_link_libraries(${name} PRIVATE kf_hydrofoil_runs)  # scenario_bench: run_filter
