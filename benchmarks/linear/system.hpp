@@ -15,7 +15,6 @@
 
 namespace kf_linear_bench {
 
-
 /// x_{k+1} = A x_k + w with an analytic F.
 template <int N>
 struct linear_process {
@@ -119,8 +118,9 @@ void linear_update(benchmark::State& st) {
 }
 
 /// The predict and update benchmarks of one filter at the four sizes.
-#define KF_LINEAR_FILTER_BENCH(filter, N)                                           \
-  BENCHMARK(kf_linear_bench::linear_predict<filter, N>)->Name("linear_predict/kf_" #filter "/" #N); \
+#define KF_LINEAR_FILTER_BENCH(filter, N)               \
+  BENCHMARK(kf_linear_bench::linear_predict<filter, N>) \
+      ->Name("linear_predict/kf_" #filter "/" #N);      \
   BENCHMARK(kf_linear_bench::linear_update<filter, N>)->Name("linear_update/kf_" #filter "/" #N)
 #define KF_LINEAR_FILTER_BENCHES(filter) \
   KF_LINEAR_FILTER_BENCH(filter, 2);     \
