@@ -430,15 +430,74 @@ def shards(app):
             with open(os.path.join(d, "shard.json"), "w") as f:
                 f.write(re.sub(r'"trim":\[[^,]*,', '"trim":["0xzz",', s, count=1))
 
+        # Every record and every CSV is vouched for by shard.json's checksums (records_fnv1a64,
+        # and per time series its bytes and fnv1a64): an edited value, a NaN, a truncated,
+        # replaced or linked CSV is refused, naming the shard and the file.
+        def edit_record(edit):
+            def fix(d):
+                lines = read(os.path.join(d, "shard.json")).splitlines(True)
+                i = next(i for i, l in enumerate(lines) if l.startswith('    {"case"'))
+                comma = lines[i].rstrip().endswith(",")
+                rec = json.loads(lines[i].strip().rstrip(","))
+                edit(rec)
+                lines[i] = "    " + json.dumps(rec, separators=(",", ":")) + (",\n" if comma else "\n")
+                with open(os.path.join(d, "shard.json"), "w") as f:
+                    f.writelines(lines)
+            return fix
+
+        def times_1000(rec):
+            rec["height"][1] *= 1000
+
+        def nan(rec):
+            rec["aoa"][2] = "0x7ff8000000000000"
+
+        csv_holder = next(d for d in dirs if any(f.endswith(".csv") for f in os.listdir(d)))
+        others = [d for d in dirs if d != csv_holder]
+
+        def bad_csv(name, fix):
+            d = os.path.join(tmp, name)
+            shutil.copytree(csv_holder, d)
+            csv = sorted(f for f in os.listdir(d) if f.endswith(".csv"))[0]
+            fix(os.path.join(d, csv))
+            return others + [d]
+
+        def truncate_csv(path):
+            data = read(path, "rb")
+            with open(path, "wb") as f:
+                f.write(data[:len(data) - 100])
+
+        def garbage_csv(path):
+            with open(path, "w") as f:
+                f.write("garbage")
+
+        def flip_one_byte(path):
+            data = bytearray(read(path, "rb"))
+            k = data.index(b"\n") + 5
+            data[k] = ord("7") if data[k] != ord("7") else ord("8")
+            with open(path, "wb") as f:
+                f.write(bytes(data))
+
+        elsewhere = os.path.join(tmp, "elsewhere.csv")
+
+        def symlinked_csv(path):
+            shutil.copyfile(path, elsewhere)
+            os.remove(path)
+            os.symlink(elsewhere, path)
+
+        other_campaign = os.path.join(tmp, "other-campaign")
+        rc, _, err = run(app, fast + ["--seed", "2", "--shard", "0/3", "--out", other_campaign])
+        check(rc == 0, "shard 0/3 with --seed 2: exit %d %r" % (rc, err))
+
+        def from_other_campaign(path):
+            shutil.copyfile(os.path.join(other_campaign, os.path.basename(path)), path)
+
         copy1 = os.path.join(tmp, "copy1")
         shutil.copytree(dirs[1], copy1)
-        csv_holder = next(d for d in dirs if any(f.endswith(".csv") for f in os.listdir(d)))
         no_csv = os.path.join(tmp, "no-csv")
         shutil.copytree(csv_holder, no_csv)
         for f in os.listdir(no_csv):
             if f.endswith(".csv"):
                 os.remove(os.path.join(no_csv, f))
-        others = [d for d in dirs if d != csv_holder]
         out = os.path.join(tmp, "merged-bad", "deeper")
         cases = [
             ([dirs[0], dirs[1]], "shard 2/3 is missing"),
@@ -455,6 +514,22 @@ def shards(app):
             ([dirs[0], dirs[1], bad("dropped", drop_record)], "malformed shard file"),
             ([dirs[0], dirs[1], bad("bad-hex", bad_hex)], "'0xzz' is not a number"),
             (others + [no_csv], "timeseries_"),
+            ([dirs[0], dirs[1], bad("threads", set_key("threads", "-1"))],
+             "'threads' is -1, not a whole number in 1 ... 65536"),
+            ([dirs[0], dirs[1], bad("jobs-text", set_key("jobs", '"12"'))], "'jobs' is \"12\""),
+            ([dirs[0], dirs[1], bad("wall", set_key("wall_time_s", "-1"))], "'wall_time_s' is -1"),
+            ([dirs[0], dirs[1], bad("x1000", edit_record(times_1000))],
+             "shard.json (shard 2/3): its records do not match the checksum it wrote"),
+            ([dirs[0], dirs[1], bad("nan", edit_record(nan))], "holds a non-finite 'aoa[2]'"),
+            ([dirs[0], dirs[1], bad("checksum", set_key("records_fnv1a64", '"0123456789abcdef"'))],
+             "its records do not match the checksum it wrote"),
+            ([dirs[0], dirs[1], bad("no-checksum", set_key("records_fnv1a64", '"x"'))],
+             "not a checksum"),
+            (bad_csv("csv-truncated", truncate_csv), "bytes, the shard wrote"),
+            (bad_csv("csv-garbage", garbage_csv), "holds 7 bytes, the shard wrote"),
+            (bad_csv("csv-one-byte", flip_one_byte), "does not match the checksum the shard wrote"),
+            (bad_csv("csv-other-campaign", from_other_campaign), "the shard wrote"),
+            (bad_csv("csv-symlink", symlinked_csv), "is a symbolic link"),
         ]
         for shard_dirs, expected in cases:
             rc, stdout, err = run(app, ["merge"] + shard_dirs + ["--out", out])

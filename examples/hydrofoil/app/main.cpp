@@ -180,7 +180,7 @@ int run_shard(const app_options& o, const std::vector<case_spec>& cases, const s
       if (!records.first[c]) continue;
       const std::string file = timeseries_file(cases[c].filter);
       write_timeseries_csv(out.path(file), *records.first[c]);
-      timeseries.push_back({{"case", c}, {"file", file}});
+      timeseries.push_back(timeseries_entry(c, out.path(file)));
       written.push_back(file);
     }
   }
@@ -193,7 +193,7 @@ int run_shard(const app_options& o, const std::vector<case_spec>& cases, const s
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   write_shard_file(out.path(shard_file_name),
                    shard_header(shard, canonical_args(o), o.threads, command,
-                                all_jobs(cases).size(), timeseries, wall),
+                                all_jobs(cases).size(), timeseries, wall, records_checksum(lines)),
                    lines);
   written.push_back(shard_file_name);
   out.commit();
@@ -220,8 +220,11 @@ int run_merge(const merge_options& m, const std::string& command,
   write_results(
       out, o, command, results,
       [&](std::size_t c, const std::filesystem::path& to) {
-        std::filesystem::copy_file(merged.timeseries[c], to,
-                                   std::filesystem::copy_options::overwrite_existing);
+        // The bytes the merge verified, not the shard's file read again.
+        std::ofstream f(to, std::ios::binary);
+        f << merged.timeseries[c];
+        f.flush();
+        if (!f) throw std::runtime_error("cannot write " + to.string());
       },
       start,
       "kf-hydrofoil: " + describe(o) + "; merged from " + std::to_string(merged.shards) +

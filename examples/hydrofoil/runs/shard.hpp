@@ -5,7 +5,10 @@
 // of a campaign, checks that they belong together (same build, same options, each i/n exactly
 // once, the records of each shard exactly its jobs), puts the sums back at their run index and
 // hands them to the combine() of a single-machine run: the same additions in the same order, so
-// the statistics are the same bit for bit.
+// the statistics are the same bit for bit. A shard vouches for what it wrote: shard.json holds the
+// FNV-1a hash of its records and the size and hash of every CSV beside it, and the merge refuses,
+// naming the shard and the file, whatever does not verify, any non-finite value and any header
+// field out of its range.
 #pragma once
 
 #include <algorithm>
@@ -17,14 +20,18 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <iterator>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
+#include "common/checksum.hpp"
 #include "hydrofoil/runs/campaign.hpp"
 #include "hydrofoil/runs/monte_carlo.hpp"
 #include "hydrofoil/runs/usage_error.hpp"
@@ -35,25 +42,23 @@ namespace hydrofoil {
 /// The file a shard writes into its --out folder (beside the time series of the runs 0 it ran).
 inline constexpr const char* shard_file_name = "shard.json";
 
-/// The layout of shard.json; a merge accepts only its own (2: with the update counts).
-inline constexpr int shard_format = 2;
+/// The layout of shard.json; a merge accepts only its own (2: with the update counts; 3: with the
+/// checksums of the records and of the CSVs).
+inline constexpr int shard_format = 3;
 
 /// What built this program: kf's version, the compiler and a 64-bit FNV-1a hash of the
 /// executable. A merge accepts only shards of its own build: another compiler or other flags may
 /// round differently, and the merged summary would not be that of a single-machine run.
 inline const std::string& build_id() {
   static const std::string id = [] {
-    std::uint64_t h = 14695981039346656037ull;
+    kf_examples::fnv1a64 h;
     bool hashed = false;
     std::ifstream exe("/proc/self/exe", std::ios::binary);
     std::vector<char> buf(1 << 16);
     while (exe) {
       exe.read(buf.data(), static_cast<std::streamsize>(buf.size()));
       const std::streamsize n = exe.gcount();
-      for (std::streamsize k = 0; k < n; ++k) {
-        h ^= static_cast<unsigned char>(buf[static_cast<std::size_t>(k)]);
-        h *= 1099511628211ull;
-      }
+      h.add(std::string_view(buf.data(), static_cast<std::size_t>(n)));
       hashed = hashed || n > 0;
     }
 #if defined(__clang__)
@@ -64,9 +69,7 @@ inline const std::string& build_id() {
     std::string s = std::string("kf ") + kf::version + ", compiler unknown";
 #endif
     while (!s.empty() && s.back() == ' ') s.pop_back();  // __clang_version__ ends in a space
-    char hex[17];
-    std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
-    return s + (hashed ? std::string(", executable fnv1a-64 ") + hex : ", executable unknown");
+    return s + (hashed ? ", executable fnv1a-64 " + h.hex() : ", executable unknown");
   }();
   return id;
 }
@@ -251,6 +254,33 @@ inline run_summary read_record(const nlohmann::json& j) {
   return s;
 }
 
+/// The checksum of a shard's records: the FNV-1a hash of each record as shard_record() writes it,
+/// one per line. The merge decodes each record (exactly: every double to its bits) and encodes it
+/// again, so a changed value changes the hash however it was written.
+inline std::string records_checksum(const std::vector<nlohmann::ordered_json>& records) {
+  kf_examples::fnv1a64 h;
+  for (const nlohmann::ordered_json& r : records) h.add(r.dump()).add("\n");
+  return h.hex();
+}
+
+/// A file's whole content; throws std::runtime_error when it cannot be read.
+inline std::string read_whole_file(const std::filesystem::path& path) {
+  std::ifstream f(path, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  if (!f && !f.eof()) throw std::runtime_error("cannot read " + path.string());
+  return bytes;
+}
+
+/// The entry of `timeseries` in shard.json for a CSV the shard wrote: its case, its name, its
+/// size and its hash, read back from the file as written.
+inline nlohmann::ordered_json timeseries_entry(std::size_t c, const std::filesystem::path& file) {
+  const std::string bytes = read_whole_file(file);
+  return {{"case", c},
+          {"file", file.filename().string()},
+          {"bytes", bytes.size()},
+          {"fnv1a64", kf_examples::fnv1a64().add(bytes).hex()}};
+}
+
 /// Writes shard.json: the keys of `header` one per line, then "records", one run per line.
 inline void write_shard_file(const std::filesystem::path& path,
                              const nlohmann::ordered_json& header,
@@ -269,13 +299,13 @@ inline void write_shard_file(const std::filesystem::path& path,
 
 /// The header of a shard's shard.json: what wrote it, the options that decide the numbers (the
 /// campaign's canonical command line), which shard, the time series it wrote ({case, file}) and
-/// its wall time.
+/// its wall time, and the checksum of its records (records_checksum).
 inline nlohmann::ordered_json shard_header(const shard_spec& s,
                                            const std::vector<std::string>& options,
                                            unsigned threads, const std::string& command,
                                            std::size_t jobs,
                                            const nlohmann::ordered_json& timeseries,
-                                           double wall_time_s) {
+                                           double wall_time_s, const std::string& records_hash) {
   return {{"app", "kf-hydrofoil"},
           {"format", shard_format},
           {"build", build_id()},
@@ -285,8 +315,16 @@ inline nlohmann::ordered_json shard_header(const shard_spec& s,
           {"jobs", jobs},
           {"threads", threads},
           {"timeseries", timeseries},
-          {"wall_time_s", wall_time_s}};
+          {"wall_time_s", wall_time_s},
+          {"records_fnv1a64", records_hash}};
 }
+
+/// What shard.json says of one CSV beside it.
+struct shard_file_entry {
+  std::string file;
+  std::uint64_t bytes = 0;
+  std::string hash;
+};
 
 /// The header of one shard folder, read back.
 struct shard_header_data {
@@ -297,8 +335,43 @@ struct shard_header_data {
   shard_spec shard;
   std::size_t jobs = 0;
   unsigned threads = 1;
-  std::map<std::size_t, std::string> timeseries;  ///< case → CSV file in dir
+  std::map<std::size_t, shard_file_entry> timeseries;  ///< case → CSV file in dir
+  std::string records_hash;
+  nlohmann::json doc;  ///< the whole file, records included, parsed once
 };
+
+/// A whole number of the header in lo ... hi; bad_shard naming the key otherwise (a JSON -1 read
+/// as unsigned would be 4294967295).
+inline std::int64_t whole_in(const nlohmann::json& j, const char* key, std::int64_t lo,
+                             std::int64_t hi) {
+  const nlohmann::json& v = j.at(key);
+  bool ok = v.is_number_integer();
+  std::int64_t x = 0;
+  if (ok && v.is_number_unsigned()) {
+    const std::uint64_t u = v.get<std::uint64_t>();
+    ok = u <= static_cast<std::uint64_t>(hi);
+    x = static_cast<std::int64_t>(u);
+  } else if (ok) {
+    x = v.get<std::int64_t>();
+  }
+  if (!ok || x < lo || x > hi)
+    throw bad_shard("'" + std::string(key) + "' is " + v.dump() + ", not a whole number in " +
+                    std::to_string(lo) + " ... " + std::to_string(hi));
+  return x;
+}
+
+/// 16 lower-case hex digits, as fnv1a64::hex() writes them.
+inline std::string checksum_field(const nlohmann::json& j, const char* key) {
+  const nlohmann::json& v = j.at(key);
+  const bool ok =
+      v.is_string() && v.get_ref<const std::string&>().size() == 16 &&
+      v.get_ref<const std::string&>().find_first_not_of("0123456789abcdef") == std::string::npos;
+  if (!ok) throw bad_shard("'" + std::string(key) + "' is " + v.dump() + ", not a checksum");
+  return v.get<std::string>();
+}
+
+/// The most threads a shard may say it used (the app allows 4 per core).
+inline constexpr std::int64_t max_shard_threads = 1 << 16;
 
 /// Parses dir/shard.json; throws usage_error (exit 2) when it is missing or not a shard file.
 inline nlohmann::json parse_shard_file(const std::filesystem::path& dir, const std::string& file) {
@@ -322,7 +395,8 @@ inline shard_header_data read_shard_header(const std::filesystem::path& dir) {
   shard_header_data h;
   h.dir = dir;
   h.file = (dir / shard_file_name).string();
-  const nlohmann::json j = parse_shard_file(dir, h.file);
+  h.doc = parse_shard_file(dir, h.file);
+  const nlohmann::json& j = h.doc;
   try {
     if (!j.is_object() || j.value("app", "") != "kf-hydrofoil" || !j.contains("format") ||
         j.at("format") != shard_format)
@@ -330,14 +404,26 @@ inline shard_header_data read_shard_header(const std::filesystem::path& dir) {
                         std::to_string(shard_format) + ")");
     h.build = j.at("build").get<std::string>();
     h.args = j.at("options").get<std::vector<std::string>>();
-    h.shard.index = j.at("shard").at("index").get<int>();
-    h.shard.count = j.at("shard").at("count").get<int>();
-    if (!(h.shard.count >= 1 && h.shard.index >= 0 && h.shard.index < h.shard.count))
+    constexpr std::int64_t most = std::numeric_limits<int>::max();
+    h.shard.count = static_cast<int>(whole_in(j.at("shard"), "count", 1, most));
+    h.shard.index = static_cast<int>(whole_in(j.at("shard"), "index", 0, most));
+    if (!(h.shard.index < h.shard.count))
       throw bad_shard("shard " + name(h.shard) + " is not i/n with 0 <= i < n");
-    h.jobs = j.at("jobs").get<std::size_t>();
-    h.threads = j.at("threads").get<unsigned>();
-    for (const nlohmann::json& t : j.at("timeseries"))
-      h.timeseries[t.at("case").get<std::size_t>()] = t.at("file").get<std::string>();
+    h.jobs = static_cast<std::size_t>(whole_in(j, "jobs", 1, most));
+    h.threads = static_cast<unsigned>(whole_in(j, "threads", 1, max_shard_threads));
+    if (const nlohmann::json& w = j.at("wall_time_s"); !(w.is_number() && w.get<double>() >= 0))
+      throw bad_shard("'wall_time_s' is " + w.dump() + ", not a time");
+    if (!j.at("timeseries").is_array()) throw bad_shard("'timeseries' is not a list");
+    for (const nlohmann::json& t : j.at("timeseries")) {
+      const auto c = static_cast<std::size_t>(whole_in(t, "case", 0, most));
+      shard_file_entry e{t.at("file").get<std::string>(),
+                         static_cast<std::uint64_t>(
+                             whole_in(t, "bytes", 0, std::numeric_limits<std::int64_t>::max())),
+                         checksum_field(t, "fnv1a64")};
+      if (!h.timeseries.emplace(c, std::move(e)).second)
+        throw bad_shard("two time series of case " + std::to_string(c));
+    }
+    h.records_hash = checksum_field(j, "records_fnv1a64");
     if (!j.at("records").is_array()) throw bad_shard("'records' is not a list");
   } catch (const nlohmann::json::exception& e) {
     throw usage_error("merge: " + h.file + ": malformed shard file (" + e.what() + ")");
@@ -397,9 +483,24 @@ struct merged_campaign {
   unsigned threads = 1;
   std::vector<case_spec> cases;
   run_records records;
-  std::vector<std::filesystem::path> timeseries;  ///< [case]; empty for --sweep
+  std::vector<std::string> timeseries;  ///< [case] the verified bytes of its CSV; none for --sweep
   int shards = 0;
 };
+
+/// The name of the first value in j (a re-encoded record) that exact() wrote as the hex string of
+/// its bits, which it does for NaN and the infinities alone; empty when every value is finite.
+inline std::string first_non_finite(const nlohmann::ordered_json& j, const std::string& at) {
+  if (j.is_string()) return at;
+  if (j.is_object()) {
+    for (auto it = j.begin(); it != j.end(); ++it)
+      if (std::string f = first_non_finite(it.value(), it.key()); !f.empty()) return f;
+  } else if (j.is_array()) {
+    for (std::size_t k = 0; k < j.size(); ++k)
+      if (std::string f = first_non_finite(j[k], at + "[" + std::to_string(k) + "]"); !f.empty())
+        return f;
+  }
+  return {};
+}
 
 /// Reads a campaign back from its canonical command line (shard.json's "options"): nothing when
 /// the options are not those of a whole run; throws usage_error when they do not parse.
@@ -472,9 +573,10 @@ inline merged_campaign merge_shards(const std::vector<std::filesystem::path>& di
       throw usage_error("merge: " + s.file + ": malformed shard file (" + std::to_string(s.jobs) +
                         " jobs, its options make " + std::to_string(all.size()) + ")");
     const std::vector<job> expected = shard_jobs(m.cases, s.shard);
-    const nlohmann::json j = parse_shard_file(s.dir, s.file);
+    std::vector<nlohmann::ordered_json> written;  // the records encoded again, for the checksum
+    written.reserve(expected.size());
     try {
-      const nlohmann::json& records = j.at("records");
+      const nlohmann::json& records = s.doc.at("records");
       if (records.size() != expected.size())
         throw bad_shard("it holds " + std::to_string(records.size()) + " runs, shard " +
                         name(s.shard) + " has " + std::to_string(expected.size()) +
@@ -487,8 +589,19 @@ inline merged_campaign merge_shards(const std::vector<std::filesystem::path>& di
             r.at("seed").get<std::uint64_t>() != cs.options.seed + static_cast<std::uint64_t>(jb.i))
           throw bad_shard("record " + std::to_string(k) + " is not run " + std::to_string(jb.i) +
                           " of case " + std::to_string(jb.c) + " (edited?)");
-        m.records.summaries[jb.c][static_cast<std::size_t>(jb.i)] = read_record(r);
+        run_summary& summary = m.records.summaries[jb.c][static_cast<std::size_t>(jb.i)];
+        summary = read_record(r);
+        nlohmann::ordered_json again = shard_record(cs, jb, summary);
+        if (const std::string f = first_non_finite(again, "record"); !f.empty())
+          throw bad_shard("record " + std::to_string(k) + " (run " + std::to_string(jb.i) +
+                          " of case " + std::to_string(jb.c) + ") holds a non-finite '" + f +
+                          "', which no run that finished writes");
+        written.push_back(std::move(again));
       }
+      if (records_checksum(written) != s.records_hash)
+        throw usage_error("merge: " + s.file + " (shard " + name(s.shard) +
+                          "): its records do not match the checksum it wrote (edited or "
+                          "corrupted?)");
     } catch (const nlohmann::json::exception& e) {
       throw usage_error("merge: " + s.file + ": malformed shard file (" + e.what() + ")");
     } catch (const bad_shard& e) {
@@ -504,14 +617,32 @@ inline merged_campaign merge_shards(const std::vector<std::filesystem::path>& di
       const shard_header_data& s =
           shards[static_cast<std::size_t>(owner[j0 % static_cast<std::size_t>(n)])];
       const std::string file = timeseries_file(m.cases[c].filter);
+      const std::string shown = (s.dir / file).string() + " (shard " + name(s.shard) + ")";
       const auto it = s.timeseries.find(c);
       std::error_code ec;
-      if (it == s.timeseries.end() || it->second != file ||
-          !std::filesystem::is_regular_file(s.dir / file, ec))
+      const auto st = std::filesystem::symlink_status(s.dir / file, ec);
+      if (it == s.timeseries.end() || it->second.file != file || ec || !std::filesystem::exists(st))
         throw usage_error("merge: " + (s.dir / file).string() + " is missing (shard " +
                           name(s.shard) + " ran the first seed of filter " +
                           name(m.cases[c].filter) + ")");
-      m.timeseries[c] = s.dir / file;
+      if (!std::filesystem::is_regular_file(st))
+        throw usage_error("merge: " + shown + " is " +
+                          (std::filesystem::is_symlink(st) ? "a symbolic link" : "not a file") +
+                          ", not the file the shard wrote");
+      std::string bytes;
+      try {
+        bytes = read_whole_file(s.dir / file);
+      } catch (const std::runtime_error& e) {
+        throw usage_error("merge: " + shown + ": " + e.what());
+      }
+      if (bytes.size() != it->second.bytes)
+        throw usage_error("merge: " + shown + " holds " + std::to_string(bytes.size()) +
+                          " bytes, the shard wrote " + std::to_string(it->second.bytes) +
+                          " (truncated or replaced?)");
+      if (kf_examples::fnv1a64().add(bytes).hex() != it->second.hash)
+        throw usage_error("merge: " + shown +
+                          " does not match the checksum the shard wrote (edited or replaced?)");
+      m.timeseries[c] = std::move(bytes);
       j0 += static_cast<std::size_t>(m.cases[c].runs);
     }
   }
