@@ -7,6 +7,7 @@
 #include <kf/kf.hpp>
 #include <limits>
 #include <stdexcept>
+#include <vector>
 
 #include "support/filter_variants.hpp"
 
@@ -349,6 +350,153 @@ TEST_CASE("a covariance_health policy out of range is rejected, naming the field
   p = {};
   p.divergence_inflation = 0.5;
   rejects(p, "divergence_inflation");
+  p = {};
+  p.recovery_after_refusals = -1;
+  rejects(p, "recovery_after_refusals");
+  p = {};
+  p.recovery_after_refusals = 3;
+  p.recovery_covariance = kf::matrix<2, 2>{{1.0, 2.0}, {2.0, 1.0}};
+  rejects(p, "recovery_covariance must be symmetric positive definite");
+  p.recovery_covariance = kf::matrix<2, 2>{{1.0, 0.1}, {0.0, 1.0}};
+  rejects(p, "recovery_covariance must be symmetric positive definite");
+  p.recovery_covariance(1, 1) = std::numeric_limits<double>::infinity();
+  rejects(p, "(it holds a NaN or an Inf)");
+  p = {};
+  p.recovery_covariance(0, 0) = -1.0;  // not read while recovery is off
+  CHECK_NOTHROW(kf::guarded_filter(filter, p));
+}
+
+namespace {
+/// A position fix whose R is symmetric and indefinite: every filter refuses it
+/// (not_positive_definite), a refusal that is not the gate's and not bad input.
+struct indefinite_fix {
+  using state = kf::vector<2>;
+  using measurement = kf::vector<1>;
+  template <class T>
+  kf::vector<1, T> h(const kf::vector<2, T>& x) const {
+    return kf::vector<1, T>{x[0]};
+  }
+  kf::matrix<1, 1> R(const state&) const { return kf::matrix<1, 1>{{-0.25}}; }
+};
+
+/// The recovery covariance of the tests below, and how close a square-root filter's S Sᵀ of it
+/// comes back (its Cholesky factor, squared: a few ulps of the largest entry).
+const kf::matrix<2, 2> recovery_P{{4.0, 0.5}, {0.5, 9.0}};
+constexpr double recovery_rel_tol = 1e-14;
+}  // namespace
+
+TEST_CASE_TEMPLATE(
+    "the recovery re-initialises P after refusals in a row of the filter's own, and only those",
+    Variant, KF_ALL_VARIANTS) {
+  using filter_type = typename Variant::template filter<constant_velocity>;
+  kf::covariance_health<2> policy;
+  policy.recovery_after_refusals = 3;
+  policy.recovery_covariance = recovery_P;
+  kf::guarded_filter guarded{
+      filter_type{constant_velocity{}, kf::vector<2>{0.0, 1.0}, 0.01 * kf::matrix<2, 2>::Identity(),
+                  kf::filter_options{.gate_probability = 0.999}},
+      policy};
+  const auto refuse = [&] {
+    CHECK(guarded.update(indefinite_fix{}, kf::vector<1>{0.0}).status ==
+          kf::status::not_positive_definite);
+  };
+  refuse();
+  refuse();
+  CHECK(guarded.health().refused_updates_in_a_row == 2);
+  // The caller's bad input and the gate's verdict neither count nor reset the count.
+  CHECK(guarded.update(position_fix{}, kf::vector<1>{std::nan("")}).status ==
+        kf::status::non_finite_input);
+  CHECK(guarded.predict(-0.1).status == kf::status::invalid_time_step);
+  REQUIRE(guarded.predict(0.1));  // an accepted predict leaves the update count alone
+  const kf::matrix<2, 2> P_start = guarded.P();
+  CHECK(guarded.update(position_fix{}, kf::vector<1>{1e3}).status == kf::status::gated);
+  CHECK(guarded.health().refused_updates_in_a_row == 2);
+  CHECK(bitwise_equal(guarded.P(), P_start));
+  // An accepted step starts the count again.
+  REQUIRE(guarded.update(position_fix{}, kf::vector<1>{0.05}));
+  CHECK(guarded.health().refused_updates_in_a_row == 0);
+  refuse();
+  refuse();
+  CHECK(guarded.health().recoveries == 0);
+  const kf::vector<2> x_before = guarded.x();
+  refuse();  // the third in a row: P ← recovery_covariance, x kept
+  CHECK(guarded.health().recoveries == 1);
+  CHECK(guarded.health().refused_updates_in_a_row == 0);
+  CHECK(bitwise_equal(guarded.x(), x_before));
+  CHECK(((guarded.P() - recovery_P).cwiseAbs().maxCoeff() <= recovery_rel_tol * 9.0));
+  REQUIRE(guarded.predict(0.1));
+  REQUIRE(guarded.update(position_fix{}, kf::vector<1>{0.2}));
+}
+
+TEST_CASE_TEMPLATE(
+    "a filter stuck on a P0 of 1e-300 next to 1e300 listens again after the guard's recovery",
+    Variant, KF_ALL_VARIANTS) {
+  using filter_type = typename Variant::template filter<constant_velocity>;
+  // Variances 600 orders of magnitude apart: no update in doubles can use such a P, and the bare
+  // filters refuse step after step (which ones, and whether in predict or update, depends on the
+  // filter's arithmetic: measured, kf::ukf and kf::sr_ekf are stuck on all three for ever).
+  const kf::matrix<2, 2> P0s[] = {kf::matrix<2, 2>{{1e-300, 0.0}, {0.0, 1e300}},
+                                  kf::matrix<2, 2>{{1e300, 0.0}, {0.0, 1e-300}},
+                                  kf::matrix<2, 2>{{1e300, 1e-300}, {1e-300, 1e300}}};
+  constexpr int steps = 40;
+  kf::covariance_health<2> policy;
+  policy.recovery_after_refusals = 3;
+  policy.recovery_covariance = recovery_P;
+  for (const kf::matrix<2, 2>& P0 : P0s) {
+    CAPTURE(P0);
+    const filter_type start{constant_velocity{}, kf::vector<2>{0.0, 1.0}, P0};
+    filter_type bare = start;
+    kf::guarded_filter guarded{start, policy};
+    kf::random_generator rng(17);
+    cv_truth truth(0.1, 0.1);
+    std::vector<kf::vector<1>> fixes;
+    int bare_refused = 0;
+    int guarded_refused_late = 0;       // in the last 10 steps
+    int last_recovery = -1;             // the step of the last recovery,
+    bool recovered_in_predict = false;  // in its predict (then its update used the new P)
+    kf::vector<2> x_at_recovery = kf::vector<2>::Zero();
+    for (int k = 0; k < steps; ++k) {
+      truth.step(rng);
+      fixes.push_back(truth.fix(rng));
+      const bool bare_ok = bool(bare.predict(0.1)) & bool(bare.update(position_fix{}, fixes[k]));
+      bare_refused += !bare_ok;
+      const long long recoveries = guarded.health().recoveries;
+      const bool predicted = bool(guarded.predict(0.1));
+      if (guarded.health().recoveries != recoveries) {
+        last_recovery = k;
+        recovered_in_predict = true;
+        x_at_recovery = guarded.x();
+      }
+      const bool updated = bool(guarded.update(position_fix{}, fixes[k]));
+      if (guarded.health().recoveries != recoveries && last_recovery != k) {
+        last_recovery = k;
+        recovered_in_predict = false;
+        x_at_recovery = guarded.x();
+      }
+      if (k >= steps - 10) guarded_refused_late += !(predicted && updated);
+    }
+    if (bare_refused == 0) {  // nothing refused: the guard did nothing
+      CHECK(guarded.health().recoveries == 0);
+      CHECK(bitwise_equal(guarded.P(), bare.P()));
+      continue;
+    }
+    MESSAGE(std::string(kf::filter_traits<filter_type>::name)
+            << ": the bare filter refused " << bare_refused << " of " << steps
+            << " steps; the guard recovered " << guarded.health().recoveries << " time(s)");
+    // Brought back: it listens to the last ten fixes, and its P is that of a filter started
+    // from the state it had at its (last) recovery with the recovery covariance.
+    CHECK(guarded_refused_late == 0);
+    REQUIRE(last_recovery >= 0);
+    filter_type replay{constant_velocity{}, x_at_recovery, recovery_P};
+    if (recovered_in_predict) REQUIRE(replay.update(position_fix{}, fixes[last_recovery]));
+    for (int k = last_recovery + 1; k < steps; ++k) {
+      REQUIRE(replay.predict(0.1));
+      REQUIRE(replay.update(position_fix{}, fixes[k]));
+    }
+    CHECK(((guarded.P() - replay.P()).cwiseAbs().maxCoeff() <= recovery_rel_tol * 9.0));
+    CHECK(((guarded.x() - replay.x()).cwiseAbs().maxCoeff() <= 1e-12));
+    CHECK(guarded.P()(0, 0) < 0.25);  // it knows the position better than one fix
+  }
 }
 
 TEST_CASE_TEMPLATE(

@@ -4,11 +4,14 @@
 // state that it stops listening (a bias without process noise, after hours of updates); ceilings
 // bound what a long coast can grow to; a divergence monitor watches the NIS over a sliding window
 // of updates and, if asked to, inflates P when the innovations stay larger than the filter's own
-// covariance says they can be. Symmetrisation is not a policy: the covariance forms symmetrise
+// covariance says they can be; a recovery re-initialises P when the filter has refused one step
+// after another because of its own covariance (a P0 of 1e-300 next to 1e300, say, that no update
+// can use). Symmetrisation is not a policy: the covariance forms symmetrise
 // every P they form, and the square-root forms are symmetric by construction. docs/robustness.md
 // explains when to use which.
 #pragma once
 
+#include <Eigen/Cholesky>
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -46,6 +49,19 @@ struct covariance_health {
   double divergence_probability = 0.999;
   /// On divergence, P ← λ P with this λ (1: report only), and the window starts again.
   double divergence_inflation = 1.0;
+  /// Recovery: after this many predicts in a row, or this many updates in a row, that the filter
+  /// refused for a reason of its own (any status but accepted, gated, non_finite_input and
+  /// invalid_time_step: its covariance or the model's output could not be used), P is
+  /// re-initialised to recovery_covariance with x kept, and both counts start again. 0 turns it
+  /// off. Predicts and updates are counted apart, since a stuck filter may have either refused
+  /// while the other is accepted; an accepted predict resets the predict count, an accepted
+  /// update the update count, and a gated update and the caller's bad input (a NaN z, a bad dt)
+  /// neither count nor reset them. A sensor whose every update is refused for its own fault (an R
+  /// that is not positive definite) also counts: it shows as recoveries that do not help.
+  int recovery_after_refusals = 0;
+  /// The P of a recovery, symmetric positive definite: what the caller would start the filter
+  /// with knowing only x (often its P0, if P0 was sound).
+  matrix<N, N, Scalar> recovery_covariance = matrix<N, N, Scalar>::Identity();
 };
 
 /// What the policy did so far, and the monitor's current window.
@@ -55,6 +71,9 @@ struct health_report {
   long long divergence_events = 0;    ///< full windows whose NIS sum exceeded the bound
   long long inflations = 0;           ///< times P was inflated after a divergence event
   long long refused_corrections = 0;  ///< corrections the filter refused (P not representable)
+  long long recoveries = 0;           ///< times P was re-initialised after refused steps
+  int refused_predicts_in_a_row = 0;  ///< predicts refused in a row (counted for recovery)
+  int refused_updates_in_a_row = 0;   ///< updates refused in a row (counted for recovery)
   bool diverging = false;             ///< the last full window was over the bound
   int window_updates = 0;             ///< updates now in the window (0 after an event)
   int window_dof = 0;                 ///< their measurement dimensions, summed
@@ -91,6 +110,23 @@ void validate(const covariance_health<N, Scalar>& h) {
     invalid_health("divergence_probability must be in (0, 1), got %g", h.divergence_probability);
   if (!(std::isfinite(h.divergence_inflation) && h.divergence_inflation >= 1.0))
     invalid_health("divergence_inflation must be finite and >= 1, got %g", h.divergence_inflation);
+  if (!(h.recovery_after_refusals >= 0))
+    invalid_health("recovery_after_refusals must be >= 0 (0: no recovery), got %d",
+                   h.recovery_after_refusals);
+  if (h.recovery_after_refusals > 0) {
+    const auto& P = h.recovery_covariance;
+    if (!P.allFinite() || P != P.transpose() ||
+        Eigen::LLT<matrix<N, N, Scalar>>(P).info() != Eigen::Success)
+      invalid_health("recovery_covariance must be symmetric positive definite%s",
+                     P.allFinite() ? "" : " (it holds a NaN or an Inf)");
+  }
+}
+
+/// Whether a refused step says something of the filter itself, and so counts towards a recovery:
+/// not the gate's verdict, and not the caller's bad input.
+constexpr bool counts_for_recovery(status s) {
+  return s != status::accepted && s != status::gated && s != status::non_finite_input &&
+         s != status::invalid_time_step;
 }
 }  // namespace detail
 
@@ -110,8 +146,14 @@ void validate(const covariance_health<N, Scalar>& h) {
 ///   of gated updates can so end in an inflation: the update itself changed nothing, the policy
 ///   then acted on what the window showed.
 ///
-/// A step the filter rejects (other than a gated update completing a divergent window) changes
-/// nothing, as with the bare filter. No heap: the window is an array.
+/// - after recovery_after_refusals predicts, or updates, in a row refused for a reason of the
+///   filter's own (see covariance_health), P is re-initialised to recovery_covariance, x kept. A
+///   filter whose P0 mixed 1e-300 and 1e300 variances, which every update refused for ever, so
+///   listens again.
+///
+/// A step the filter rejects (other than a gated update completing a divergent window, or the
+/// refusal that triggers a recovery) changes nothing, as with the bare filter. No heap: the window
+/// is an array.
 template <class Filter>
 class guarded_filter {
  public:
@@ -135,6 +177,7 @@ class guarded_filter {
   predict_result predict(const Args&... args) {
     const predict_result r = filter_.predict(args...);
     if (r) enforce_bounds();
+    count_for_recovery(r.status, report_.refused_predicts_in_a_row);
     return r;
   }
 
@@ -149,6 +192,7 @@ class guarded_filter {
       enforce_bounds();  // the inflation may cross a ceiling
     else if (r)
       enforce_bounds();
+    count_for_recovery(r.status, report_.refused_updates_in_a_row);
     return r;
   }
 
@@ -204,6 +248,26 @@ class guarded_filter {
     if (!(raised || lowered) || !rescale(d)) return;
     report_.floor_corrections += raised;
     report_.ceiling_corrections += lowered;
+  }
+
+  /// Counts a predict's or an update's status towards a recovery (in `count`, its kind's), and
+  /// recovers when the count is full.
+  void count_for_recovery(status s, int& count) {
+    if (policy_.recovery_after_refusals == 0 || s == status::gated) return;
+    if (s == status::accepted) {
+      count = 0;
+      return;
+    }
+    if (!detail::counts_for_recovery(s)) return;
+    if (++count < policy_.recovery_after_refusals) return;
+    report_.refused_predicts_in_a_row = 0;
+    report_.refused_updates_in_a_row = 0;
+    if (filter_.reset(filter_.x(), policy_.recovery_covariance) != status::accepted) {
+      ++report_.refused_corrections;  // x itself is not finite: nothing the guard can mend
+      return;
+    }
+    ++report_.recoveries;
+    enforce_bounds();  // a recovery covariance outside the bounds is brought inside them
   }
 
   /// P ← λ P; true when P was inflated.
