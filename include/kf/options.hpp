@@ -25,10 +25,12 @@ struct filter_options {
   /// to unit diagonal, has a reciprocal condition number below this (status::ill_conditioned):
   /// there the conventional gain has lost most of its digits (error ≈ ε/rcond) and a square-root
   /// filter is the right tool. kf::sr_ukf rejects an update whose innovation factor resolves less
-  /// than this fraction of the predicted measurements: sigma points cannot see information below
-  /// the rounding of h. kf::sr_ekf needs no guard. 0 turns it off; unset, it is the default of
-  /// the filter's scalar for kf::ekf and kf::ukf (kf::default_min_innovation_rcond<Scalar>) and
-  /// kf::default_min_factor_resolution for kf::sr_ukf.
+  /// than this fraction of the predicted measurements (sigma points cannot see information below
+  /// the rounding of h), and one that takes a state's σ below this fraction of its prior spread
+  /// (S⁺ is resolved to about ε of it). kf::sr_ekf needs no guard. 0 turns it off; unset, it is the
+  /// default of the filter's scalar for kf::ekf and kf::ukf
+  /// (kf::default_min_innovation_rcond<Scalar>) and kf::default_min_factor_resolution for
+  /// kf::sr_ukf.
   std::optional<double> min_innovation_rcond{};
 };
 
@@ -44,7 +46,8 @@ template <>
 inline constexpr double default_min_innovation_rcond<float> = 1e-5;
 
 /// kf::sr_ukf's guard: the least ratio of its innovation factor's smallest pivot to the largest
-/// predicted measurement. It is not a reciprocal condition number of S (it is about the factor,
+/// predicted measurement, and of each posterior σ to the spread of that state's prior sigma
+/// deviations. It is not a reciprocal condition number of S (it is about the factor,
 /// S's square root, against h's rounding) and it can fall far below ε, so one default serves
 /// every scalar: on Dyer–McReynolds it passes δ = 10⁻⁹ and refuses 10⁻¹⁰ (sr_ukf.hpp).
 inline constexpr double default_min_factor_resolution = 1e-10;

@@ -115,8 +115,10 @@ class sr_ukf : public detail::filter_shell<sr_ukf<Process, Scheme>> {
     matrix<M, points, scalar> dZ;
     matrix<N, points, scalar> dX;
     this->ut_.update_deviations(this->model_, model, observed, this->x_, zhat, dZ, dX);
-    if (form_ == sr_update_form::joint)
-      return correct_joint(observed, sqrt_R, dZ, dX, result, dx, S);
+    if (form_ == sr_update_form::joint) {
+      const status s = correct_joint(observed, sqrt_R, dZ, dX, result, dx, S);
+      return s == status::accepted ? check_posterior(S, dX) : s;
+    }
 
     matrix<M, M, scalar> Syy = steps_.triangularize(dZ, sqrt_R);
     if (!detail::finite(Syy)) return status::non_finite_model;  // before the centre term
@@ -136,13 +138,35 @@ class sr_ukf : public detail::filter_shell<sr_ukf<Process, Scheme>> {
       for (int j = 0; j < M; ++j)
         if (!detail::cholesky_update(S, tangent(Ut.row(j).transpose()), scalar(-1)))
           return status::downdate_failed;
-      return status::accepted;
+      return check_posterior(S, dX);
     }
     const matrix<N, M, scalar> K =
         Syy.transpose().template triangularView<Eigen::Upper>().solve(Ut).transpose();
     const matrix<N, points, scalar> E = dX - K * dZ;
     S = steps_.triangularize(E, matrix<N, M, scalar>(K * sqrt_R));
-    return steps_.center_update(S, tangent(E.col(0)));
+    if (const status s = steps_.center_update(S, tangent(E.col(0))); s != status::accepted)
+      return s;
+    return check_posterior(S, dX);
+  }
+
+  // The posterior's resolution. Whatever the form, S⁺ comes out of arithmetic on the prior's
+  // sigma deviations (the QR of a pre-array holding √Wcᵢ dXᵢ, E = dX − K dZ, or downdates of S),
+  // which resolves each row of S⁺ only to about ε times the spread of that state's deviations,
+  // ‖√Wc dXᵢ‖, the prior's σᵢ. An update that takes a σ down by more than that is rounding:
+  // with P0 = 1e300 I and a fix of σ = 0.5, S⁺₀₀ came out 9e133, and was accepted.
+  // A row of S⁺ below min_innovation_rcond (default kf::default_min_factor_resolution, 1e-10)
+  // times its spread is refused as ill_conditioned: the σ it would report is known to ε over
+  // that ratio at best. A fix of 1 cm against a prior of 100 km is a ratio of 1e-7, and passes.
+  status check_posterior(const covariance& S, const matrix<N, points, scalar>& dX) const {
+    const double min_ratio =
+        this->options_.min_innovation_rcond.value_or(default_min_factor_resolution);
+    if (!(min_ratio > 0)) return status::accepted;
+    const tangent spread = steps_.spread(dX);
+    const tangent sigma = S.rowwise().norm();
+    for (int i = 0; i < N; ++i)
+      if (!(static_cast<double>(sigma[i]) >= min_ratio * static_cast<double>(spread[i])))
+        return status::ill_conditioned;
+    return status::accepted;
   }
 
   // The joint form: the lower factor of [√Wcᵢ (dZᵢ; dXᵢ), (√R; 0)]ᵀ is [[Syy, 0], [K Syy, S⁺]],

@@ -47,6 +47,15 @@ class sigma_square_root {
     return lower_triangularize(pre);
   }
 
+  /// The norms of the rows of [√Wcᵢ Dᵢ] over the non-centre points: for the state deviations,
+  /// the norm of each state's column in the QR's pre-array, which bounds what the QR resolves.
+  template <int R>
+  vector<R, Scalar> spread(const matrix<R, Points, Scalar>& D) const {
+    vector<R, Scalar> sq = vector<R, Scalar>::Zero();
+    for (int i = offset; i < Points; ++i) sq += (sqrt_Wc_[i] * D.col(i)).cwiseAbs2();
+    return sq.cwiseSqrt();
+  }
+
   /// T ← cholupdate(T, d₀, Wc₀): the centre point's term, an update or (Wc₀ < 0) a downdate.
   /// On failure T is unchanged and the status says why: a downdate can remove more than T holds
   /// (downdate_failed); an update cannot, so it failed on a zero pivot of T, a factor that the
