@@ -22,6 +22,7 @@
 #include "hydrofoil/runs/article_run.hpp"
 #include "hydrofoil/runs/budget.hpp"
 #include "hydrofoil/runs/kf_run.hpp"
+#include "hydrofoil/runs/names.hpp"
 #include "hydrofoil/runs/run.hpp"
 #include "hydrofoil/runs/run_filter.hpp"
 #include "hydrofoil/sim/scenario.hpp"
@@ -896,4 +897,31 @@ TEST_CASE("the hydrofoil error budget sums to the covariance along the truth, th
   const auto largest = std::max_element(
       height.begin(), height.end(), [](const auto& a, const auto& c) { return a.share < c.share; });
   CHECK(largest->source == "height pseudo-measurement");
+}
+
+TEST_CASE("the error budget runs on every scenario: SLOW and constant speeds, as FAST above") {
+  // --budget failed on SLOW once (a Van Loan block's rounding made a source indefinite). On
+  // each scenario, to the end of cruise (or of the run) along the truth: the sources sum to the
+  // total to rounding, every output's shares sum to 1, and each sigma is positive and finite.
+  // The sum's rounding grows with the run: 1e-12 for FAST's 1080 s, 1.2e-12 measured for the
+  // 1200 s constant-speed runs; 1e-11 is that rounding with margin, still far below any source.
+  constexpr double sum_tol = 1e-11;
+  for (const scenario& sc : {scenario::slow(), scenario::constant_speed(0.1),
+                             scenario::constant_speed(18.0), scenario::constant_speed(30.0)}) {
+    run_options o;
+    o.trajectory = sc;
+    o.linearize_on = run_options::linearization::truth;
+    CAPTURE(name(sc));
+    const budget_result b = error_budget_along_truth(o);
+    CHECK(b.sum_vs_total < sum_tol);
+    REQUIRE(b.outputs.size() == 3);
+    for (const budget_output& out : b.outputs) {
+      CAPTURE(out.name);
+      CHECK(std::isfinite(out.sigma));
+      CHECK(out.sigma > 0);
+      double shares = 0;
+      for (const auto& s : out.sources) shares += s.share;
+      CHECK(std::abs(shares - 1.0) < 1e-9);
+    }
+  }
 }

@@ -41,6 +41,10 @@ inline constexpr double max_jump_m = 100000.0;
 
 /// Highest constant speed accepted by --scenario const:U (the FAST cruise is 18 m/s).
 inline constexpr double max_constant_speed = 30.0;
+/// Lowest constant speed accepted by --scenario const:U: half the spec's slowest sweep point
+/// (0.2 m/s). The angle of attack is atan2 of the body velocity's components, so as U goes to 0
+/// it is set by the velocity noise rather than the boat, and at U = 1e-300 it is meaningless.
+inline constexpr double min_constant_speed = 0.1;
 
 /// The --sigma-hm range: from 1 mm (the pseudo-measurement's R = σ² far below the sensors' own
 /// noise, which keeps its square well inside double) to 1 km (the height effectively free);
@@ -232,7 +236,7 @@ inline shard_spec parse_shard(const std::string& text) {
   return s;
 }
 
-/// "fast", "slow" or "const:U" with 0 < U <= max_constant_speed.
+/// "fast", "slow" or "const:U" with min_constant_speed <= U <= max_constant_speed.
 inline scenario parse_scenario(const std::string& text) {
   if (text == "fast") return scenario::fast();
   if (text == "slow") return scenario::slow();
@@ -243,10 +247,11 @@ inline scenario parse_scenario(const std::string& text) {
     const auto [end, ec] = std::from_chars(number.data(), number.data() + number.size(), U);
     if (ec != std::errc{} || end != number.data() + number.size() || number.empty())
       throw usage_error("--scenario " + text + ": the speed after 'const:' is not a number");
-    if (!(U > 0 && U <= max_constant_speed))
-      throw usage_error("--scenario " + text + ": the constant speed must lie in (0, " +
+    if (!(U >= min_constant_speed && U <= max_constant_speed))
+      throw usage_error("--scenario " + text + ": the constant speed must lie in [0.1, " +
                         std::to_string(static_cast<int>(max_constant_speed)) +
-                        "] m/s (the angle of attack is undefined at rest)");
+                        "] m/s (below it the angle of attack is set by the velocity noise, and "
+                        "it is undefined at rest)");
     return scenario::constant_speed(U);
   }
   throw usage_error("unknown scenario '" + text + "': use fast, slow or const:U (U in m/s)");
