@@ -1,5 +1,5 @@
-# kf's libFuzzer targets (docs/fuzzing.md): the four filters driven by arbitrary bytes, and
-# kf-hydrofoil's command line. Clang only: -fsanitize=fuzzer links libFuzzer, which Debian ships in
+# kf's libFuzzer targets (docs/fuzzing.md): the four filters driven by arbitrary bytes,
+# kf-hydrofoil's command line, and kf-gnss-ins's readers of the recordings. Clang only: -fsanitize=fuzzer links libFuzzer, which Debian ships in
 # libclang-rt-dev (scripts/common.sh installs it).
 set(kf_fuzz_flags -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
                   -fno-omit-frame-pointer -g -O1)
@@ -14,7 +14,12 @@ add_executable(options_fuzz options_fuzz.cpp)
 target_include_directories(options_fuzz PRIVATE ${PROJECT_SOURCE_DIR}/examples)
 target_link_libraries(options_fuzz PRIVATE kf::kf kf_warnings CLI11::CLI11)
 
-foreach(target filters_fuzz options_fuzz)
+# kf-gnss-ins's readers of real recordings: header-only, the standard library alone.
+add_executable(readers_fuzz readers_fuzz.cpp)
+target_include_directories(readers_fuzz PRIVATE ${PROJECT_SOURCE_DIR}/examples)
+target_link_libraries(readers_fuzz PRIVATE kf::kf kf_warnings)  # kf::kf for its C++20
+
+foreach(target filters_fuzz options_fuzz readers_fuzz)
   target_compile_options(${target} PRIVATE ${kf_fuzz_flags})
   target_link_options(${target} PRIVATE ${kf_fuzz_flags})
 endforeach()

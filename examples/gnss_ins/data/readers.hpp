@@ -343,8 +343,15 @@ inline constexpr std::array<const char*, 11> imu_field_names = {
 /// `HH:MM:SS[.f]` time, then 22 numbers each parsed completely and finite, with Q an integer in
 /// 1..6, ns an integer >= 0, the six sigmas >= 0, lat in [-90, 90], lon in [-180, 180], and each
 /// line's time after the previous line's. Throws read_error naming the file and line otherwise.
+inline std::vector<gnss_epoch> parse_pos(const std::string& text,
+                                         const std::filesystem::path& file);
 inline std::vector<gnss_epoch> read_pos(const std::filesystem::path& file) {
-  const std::string text = detail::read_whole_file(file);
+  return parse_pos(detail::read_whole_file(file), file);
+}
+
+/// read_pos on a file's text; `file` names it in messages (the fuzzer's entry point).
+inline std::vector<gnss_epoch> parse_pos(const std::string& text,
+                                         const std::filesystem::path& file) {
   std::vector<gnss_epoch> epochs;
   epochs.reserve(text.size() / 240 + 1);
   detail::for_each_data_line(
@@ -414,8 +421,15 @@ inline std::vector<gnss_epoch> read_pos(const std::filesystem::path& file) {
 /// comma-separated numbers (no spaces), each parsed completely and finite (columns 7-10 too,
 /// though they are not kept), and each line's time after the previous line's. Throws read_error
 /// naming the file and line otherwise.
+inline std::vector<imu_sample> parse_imu(const std::string& text,
+                                         const std::filesystem::path& file);
 inline std::vector<imu_sample> read_imu(const std::filesystem::path& file) {
-  const std::string text = detail::read_whole_file(file);
+  return parse_imu(detail::read_whole_file(file), file);
+}
+
+/// read_imu on a file's text; `file` names it in messages (the fuzzer's entry point).
+inline std::vector<imu_sample> parse_imu(const std::string& text,
+                                         const std::filesystem::path& file) {
   std::vector<imu_sample> samples;
   samples.reserve(text.size() / 110 + 1);
   detail::for_each_data_line(
