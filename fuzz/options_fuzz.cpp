@@ -34,6 +34,7 @@ namespace {
 using hydrofoil::app::app_options;
 using hydrofoil::app::invocation;
 using hydrofoil::app::merge_options;
+using hydrofoil::app::resume_options;
 
 /// Arguments beyond the program name that one input can give.
 constexpr std::size_t max_arguments = 20;
@@ -106,6 +107,11 @@ void check_merge(const merge_options& m) {
   require(!m.out.empty(), "merge with an empty output folder");
 }
 
+void check_resume(const resume_options& r) {
+  require(!r.out.empty(), "--resume with an empty folder");
+  require(r.threads >= 1, "--resume with no thread");
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -129,7 +135,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   if (const app_options* o = std::get_if<app_options>(&*r.parsed))
     check_run(*o);
+  else if (const merge_options* m = std::get_if<merge_options>(&*r.parsed))
+    check_merge(*m);
   else
-    check_merge(std::get<merge_options>(*r.parsed));
+    check_resume(std::get<resume_options>(*r.parsed));
   return 0;
 }

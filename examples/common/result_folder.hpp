@@ -7,7 +7,9 @@
 // A target that already exists is replaced only when the caller says so (--force): it is moved
 // aside, the new one renamed in, the old one then removed, and put back if the rename fails.
 // Without it, it is refused before any work is done, and again at the end if it appeared during
-// the run. On any failure the staging folder and every parent folder the run created go.
+// the run. On any failure the staging folder and every parent folder the run created go, unless
+// the caller keeps it (keep(): an interrupted campaign's journal, for --resume), and a later run
+// can adopt a kept staging folder (find_kept, and the constructor that takes it).
 #pragma once
 
 #include <stdlib.h>
@@ -74,11 +76,54 @@ class result_folder {
     ::umask(mask);
     fs::permissions(staging_, static_cast<fs::perms>(0777 & ~mask), ec);
   }
+  /// Adopts a staging folder that an interrupted run kept (find_kept) beside `target`; the
+  /// target is checked as above. On failure the staging folder is kept again, with its work.
+  result_folder(const std::filesystem::path& target, bool replace, std::string option,
+                std::filesystem::path kept_staging)
+      : target_(target), option_(std::move(option)), replace_(replace) {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    const std::string shown = option_ + " " + target.string();
+    const bool exists = fs::exists(fs::symlink_status(target, ec));
+    if (exists && !fs::is_directory(target, ec))
+      throw folder_error(shown + ": exists and is not a folder");
+    if (exists && !replace)
+      throw folder_error(shown +
+                         ": exists (the interrupted run's folder appeared since?); add "
+                         "--force to replace it");
+    staging_ = std::move(kept_staging);
+    keep_ = true;  // until it commits, the adopted work stays
+  }
+
+  /// The hidden staging folders beside `target` that hold `marker` (a kept run's journal).
+  static std::vector<std::filesystem::path> find_kept(const std::filesystem::path& target,
+                                                      const std::string& marker) {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    std::vector<fs::path> found;
+    const fs::path parent = fs::absolute(target, ec).parent_path();
+    const std::string prefix = "." + target.filename().string() + ".staging.";
+    for (fs::directory_iterator it(parent, ec), end; !ec && it != end; it.increment(ec)) {
+      const std::string n = it->path().filename().string();
+      if (n.rfind(prefix, 0) == 0 && n.size() == prefix.size() + 6 &&
+          fs::is_directory(it->symlink_status()) && fs::is_regular_file(it->path() / marker, ec))
+        found.push_back(it->path());
+    }
+    return found;
+  }
+
   result_folder(const result_folder&) = delete;
   result_folder& operator=(const result_folder&) = delete;
   ~result_folder() {
-    if (!done_) abort();
+    if (!done_ && !keep_) abort();
   }
+
+  /// Leaves the staging folder (and the parents it needs) in place when this object goes,
+  /// instead of removing it: an interrupted campaign's finished work, for a later run to adopt.
+  void keep() noexcept { keep_ = true; }
+
+  /// The staging folder, for messages.
+  const std::filesystem::path& staging() const noexcept { return staging_; }
 
   /// Where to write `file` of the run (inside the staging folder).
   std::filesystem::path path(const std::string& file) const { return staging_ / file; }
@@ -109,6 +154,7 @@ class result_folder {
     if (!aside.empty()) fs::remove_all(aside, ec);
     created_.clear();  // they hold the result now
     done_ = true;
+    keep_ = false;
   }
 
   /// Removes the staging folder and the parents this run created; the target is as it was.
@@ -131,6 +177,7 @@ class result_folder {
   std::vector<std::filesystem::path> created_;
   bool replace_ = false;
   bool done_ = false;
+  bool keep_ = false;
 };
 
 }  // namespace kf_examples

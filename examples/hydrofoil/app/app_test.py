@@ -244,7 +244,8 @@ def e2e(app):
               "a staging folder left beside the results: %s" % os.listdir(tmp))
 
         # Every signal that ends a run cleans up the same way (SIGHUP: a closed ssh session;
-        # SIGPIPE: a closed pipe): exit code 130, one line, no folder and no staging folder left.
+        # SIGPIPE: a closed pipe): exit code 130, one line, no folder left, and no staging folder
+        # unless runs had finished: then it holds their journal, and the line says --resume.
         for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP, signal.SIGPIPE):
             target = os.path.join(tmp, "signalled")
             p = subprocess.Popen([app, "--scenario", "fast", "--filter", "all", "--runs", "20",
@@ -261,8 +262,14 @@ def e2e(app):
             name = signal.Signals(sig).name
             check(p.returncode == 130 and "interrupted" in err,
                   "%s: exit code %d, stderr %r" % (name, p.returncode, err[-300:]))
-            check(not os.path.exists(target) and
-                  not [n for n in os.listdir(tmp) if n.startswith(".signalled")],
+            left = [n for n in os.listdir(tmp) if n.startswith(".signalled")]
+            if "--resume" in err:
+                check(len(left) == 1 and
+                      os.path.isfile(os.path.join(tmp, left[0], "journal.jsonl")),
+                      "%s: says --resume but left %s" % (name, sorted(os.listdir(tmp))))
+                shutil.rmtree(os.path.join(tmp, left[0]))
+                left = []
+            check(not os.path.exists(target) and not left,
                   "%s: left behind %s" % (name, sorted(os.listdir(tmp))))
 
         # --budget: budget.json splits the trim, height and AoA variance at the end of cruise
@@ -364,8 +371,74 @@ def campaign(app, tmp, label, args, n, shard_threads):
     return single, dirs
 
 
+def interrupt_after_runs(app, args, runs_done):
+    """Starts `args`, sends SIGINT once the progress lines say `runs_done` runs finished, and
+    returns (exit code, stderr)."""
+    p = subprocess.Popen([app] + args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    seen = ""
+    deadline = time.time() + 300
+    while time.time() < deadline:
+        line = p.stderr.readline()
+        if not line:
+            break
+        seen += line
+        m = re.search(r"(\d+)/(\d+) runs", line)
+        if m and int(m.group(1)) >= runs_done:
+            p.send_signal(signal.SIGINT)
+            break
+    _, rest = p.communicate(timeout=300)
+    return p.returncode, seen + rest
+
+
+def resume(app, tmp):
+    """A campaign interrupted after some runs keeps them (a journal in its staging folder), and
+    --resume finishes it with the summary of the campaign that was not interrupted."""
+    args = ["--scenario", "fast", "--filter", "article,ekf", "--runs", "6", "--threads", "1"]
+    whole = os.path.join(tmp, "resume-whole")
+    rc, _, err = run(app, args + ["--out", whole])
+    check(rc == 0, "the whole campaign: exit %d %r" % (rc, err))
+    target = os.path.join(tmp, "resumed")
+    rc, err = interrupt_after_runs(app, args + ["--out", target], 3)
+    check(rc == 130 and "--resume " + target in err,
+          "interrupted campaign: exit %d, stderr %r" % (rc, err[-400:]))
+    kept = [n for n in os.listdir(tmp) if n.startswith(".resumed.staging.")]
+    check(len(kept) == 1 and not os.path.exists(target), "kept %s" % sorted(os.listdir(tmp)))
+    journal = read(os.path.join(tmp, kept[0], "journal.jsonl")).splitlines()
+    check(len(journal) >= 4, "the journal holds %d lines" % len(journal))
+    # Other options with --resume, or nothing to resume: refused.
+    rc, _, err = run(app, ["--resume", target, "--runs", "3"])
+    check(rc == 2 and "--runs cannot be given with --resume" in err, "--resume --runs: %r" % err)
+    rc, _, err = run(app, ["--resume", os.path.join(tmp, "never-ran")])
+    check(rc == 2 and "no interrupted run" in err, "--resume of nothing: %r" % err)
+    # A damaged line before the last is refused, naming it; a torn last line is dropped.
+    jpath = os.path.join(tmp, kept[0], "journal.jsonl")
+    good = read(jpath)
+    with open(jpath, "w") as f:
+        f.write(good.replace('"n_cruise":', '"n_cruise":1', 1))
+    rc, _, err = run(app, ["--resume", target])
+    check(rc == 2 and "journal.jsonl:2: its record does not match its checksum" in err,
+          "--resume of an edited journal: exit %d %r" % (rc, err))
+    with open(jpath, "w") as f:
+        f.write(good + good.splitlines(True)[-1][:50])  # a line cut short by a kill
+    rc, out, err = run(app, ["--resume", target, "--threads", "2"])
+    check(rc == 0 and "torn last line dropped" in err and "resumed with" in out,
+          "--resume: exit %d, stdout %r, stderr %r" % (rc, out[-300:], err[-300:]))
+    check(sorted(os.listdir(target)) == sorted(os.listdir(whole)),
+          "resumed files %s, whole %s" % (sorted(os.listdir(target)), sorted(os.listdir(whole))))
+    check(not [n for n in os.listdir(tmp) if n.startswith(".resumed.")], "staging left")
+    for f in os.listdir(whole):
+        if f.endswith(".csv"):
+            check(read(os.path.join(target, f), "rb") == read(os.path.join(whole, f), "rb"),
+                  "resume: %s differs from the whole campaign's" % f)
+    a = json.loads(read(os.path.join(whole, "summary.json")))
+    b = json.loads(read(os.path.join(target, "summary.json")))
+    check(comparable(a) == comparable(b),
+          "the resumed summary differs from the whole campaign's beyond its wall times")
+
+
 def shards(app):
     with tempfile.TemporaryDirectory() as tmp:
+        resume(app, tmp)
         fast = ["--scenario", "fast", "--filter", "article,ekf", "--runs", "4"]
         single, dirs = campaign(app, tmp, "fast", fast, 3, [2, 1, 2])
         campaign(app, tmp, "sweep", ["--sweep", "--filter", "ekf"], 4, [1, 2, 1, 1])

@@ -73,8 +73,17 @@ struct merge_options {
   bool force = false;  ///< --force: replace an existing --out folder
 };
 
-/// What one invocation does: a run (the whole Monte Carlo or one shard of it), or a merge.
-using invocation = std::variant<app_options, merge_options>;
+/// `--resume DIR [--threads N]`: continue the Monte Carlo that was interrupted writing into DIR,
+/// from the journal of its finished runs (kept in DIR's hidden staging folder); every other option
+/// comes from the journal.
+struct resume_options {
+  std::filesystem::path out;
+  unsigned threads = 1;  ///< --threads, resolved (0: all cores)
+};
+
+/// What one invocation does: a run (the whole Monte Carlo or one shard of it), a merge, or the
+/// resumption of an interrupted run.
+using invocation = std::variant<app_options, merge_options, resume_options>;
 
 /// The options that decide the numbers of a Monte Carlo, as a canonical command line (no
 /// --threads, --budget, --shard or --out, which do not): the shards of one campaign must agree on
@@ -336,6 +345,12 @@ inline std::optional<invocation> parse_command_line(int argc, const char* const*
                  "--force)")
       ->capture_default_str();
   cli.add_flag("--force", o.force, "replace the --out folder if it exists (all of it, at the end)");
+  std::string resume_text;
+  auto* resume_opt =
+      cli.add_option("--resume", resume_text,
+                     "continue the Monte Carlo that was interrupted writing into DIR, from "
+                     "its finished runs (kept beside DIR); only --threads may be given too")
+          ->type_name("DIR");
 
   std::vector<std::string> shard_texts;
   std::string merge_out_text = "out";
@@ -395,6 +410,30 @@ inline std::optional<invocation> parse_command_line(int argc, const char* const*
     if (merge_out_text.empty()) throw usage_error("merge --out: empty folder name");
     m.out = merge_out_text;
     return m;
+  }
+
+  const auto resolved_threads = [&] {
+    const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+    const std::optional<long long> threads = parse_whole(threads_text);
+    if (!threads || *threads > static_cast<long long>(max_threads_per_core * cores))
+      throw usage_error("--threads '" + threads_text + "': use 0 for all cores, or 1 to " +
+                        std::to_string(max_threads_per_core * cores) + " (" +
+                        std::to_string(max_threads_per_core) + " x the " + std::to_string(cores) +
+                        " cores)");
+    return *threads == 0 ? cores : static_cast<unsigned>(*threads);
+  };
+
+  if (resume_opt->count() > 0) {
+    for (const CLI::Option* opt : cli.get_options()) {
+      if (opt->count() == 0 || opt == resume_opt || opt->get_name() == "--threads") continue;
+      throw usage_error("--resume takes the options of the interrupted run from its journal: " +
+                        opt->get_name() + " cannot be given with --resume");
+    }
+    if (resume_text.empty()) throw usage_error("--resume: empty folder name");
+    resume_options r;
+    r.out = resume_text;
+    r.threads = resolved_threads();
+    return r;
   }
 
   if (!o.sweep) o.trajectory = parse_scenario(scenario_text);
@@ -482,16 +521,7 @@ inline std::optional<invocation> parse_command_line(int argc, const char* const*
   for (const std::string& t : jump_texts) o.faults.jumps.push_back(parse_jump(t));
   if (cli.count("--gate") > 0) o.gate_probability = parse_gate(gate_text);
 
-  {
-    const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
-    const std::optional<long long> threads = parse_whole(threads_text);
-    if (!threads || *threads > static_cast<long long>(max_threads_per_core * cores))
-      throw usage_error("--threads '" + threads_text + "': use 0 for all cores, or 1 to " +
-                        std::to_string(max_threads_per_core * cores) + " (" +
-                        std::to_string(max_threads_per_core) + " x the " + std::to_string(cores) +
-                        " cores)");
-    o.threads = *threads == 0 ? cores : static_cast<unsigned>(*threads);
-  }
+  o.threads = resolved_threads();
 
   if (cli.count("--shard") > 0) o.shard = parse_shard(shard_text);
   if (o.budget && o.shard)

@@ -15,7 +15,9 @@
 #include <functional>
 #include <iostream>
 #include <optional>
+#include <set>
 #include <string>
+#include <utility>
 #include <variant>
 #include <vector>
 
@@ -26,6 +28,7 @@
 #include "hydrofoil/app/progress.hpp"
 #include "hydrofoil/app/report.hpp"
 #include "hydrofoil/runs/campaign.hpp"
+#include "hydrofoil/runs/journal.hpp"
 #include "hydrofoil/runs/monte_carlo.hpp"
 #include "hydrofoil/runs/shard.hpp"
 #include "hydrofoil/runs/usage_error.hpp"
@@ -175,7 +178,8 @@ void write_results(kf_examples::result_folder& out, const app_options& o,
   }
   summary["wall_time_s"] =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  write_json(out.path("summary.json"), summary);  // last: its presence means a complete set
+  std::filesystem::remove(out.path(journal_file_name));  // the runs' journal is not a result
+  write_json(out.path("summary.json"), summary);         // last: its presence means a complete set
   written.push_back("summary.json");
   out.commit();
 
@@ -238,6 +242,94 @@ int run_shard(const app_options& o, const std::vector<case_spec>& cases, const s
   return 0;
 }
 
+/// Runs `jobs` into `records` with each finished run in `journal` (but those of `journaled`,
+/// which are there already), then writes the results. Interrupted with finished runs in the
+/// journal, it keeps the staging folder and says how to resume (exit 130).
+int run_campaign(kf_examples::result_folder& out, journal_writer& journal, const app_options& o,
+                 const std::vector<case_spec>& cases, const std::vector<job>& jobs,
+                 run_records records, const std::set<std::pair<std::size_t, int>>& journaled,
+                 const std::string& command, std::chrono::steady_clock::time_point start,
+                 const std::string& heading) {
+  try {
+    {
+      progress_bar bar("kf-hydrofoil", static_cast<int>(jobs.size()));
+      run_jobs_into(
+          records, cases, jobs, o.threads, [&] { bar.tick(); }, stop_requested,
+          [&](const job& jb, const run_summary& s) {
+            if (!journaled.contains({jb.c, jb.i})) journal.append(cases[jb.c], jb, s);
+          });
+    }
+    const std::vector<case_outcome> results = combine_cases(cases, std::move(records));
+    write_results(
+        out, o, command, results,
+        [&](std::size_t c, const std::filesystem::path& to) {
+          write_timeseries_csv(to, results[c].first);
+        },
+        start, heading);
+  } catch (const interrupted&) {
+    if (journal.count() == 0) throw;
+    out.keep();
+    std::cerr << "kf-hydrofoil: interrupted; " << journal.count() << " of "
+              << all_jobs(cases).size() << " runs finished and are kept in "
+              << out.staging().string() << "; kf-hydrofoil --resume " << o.out.string()
+              << " continues the campaign\n";
+    return 130;
+  }
+  return 0;
+}
+
+/// --resume DIR: the interrupted campaign of DIR, from its journal: its finished runs, the runs 0
+/// again (their time series were in memory only; a run is a function of its seed), then the rest.
+int run_resume(const resume_options& r, const std::string& command,
+               std::chrono::steady_clock::time_point start) {
+  const std::vector<std::filesystem::path> kept =
+      kf_examples::result_folder::find_kept(r.out, journal_file_name);
+  if (kept.empty())
+    throw usage_error("--resume " + r.out.string() +
+                      ": no interrupted run of it to continue (no hidden staging folder beside it "
+                      "holds a " +
+                      journal_file_name + ")");
+  if (kept.size() > 1)
+    throw usage_error("--resume " + r.out.string() + ": " + std::to_string(kept.size()) +
+                      " interrupted runs of it are kept (" + kept[0].string() + ", " +
+                      kept[1].string() + ", ...): remove all but the one to continue");
+  const std::filesystem::path journal_path = kept[0] / journal_file_name;
+  const journal_contents jc = read_journal(journal_path);
+  const std::optional<campaign> c = campaign_from_args(jc.header.options);
+  if (!c) throw usage_error("--resume: " + journal_path.string() + ": its options are not a run's");
+  app_options o;
+  static_cast<campaign&>(o) = *c;
+  o.threads = r.threads;
+  o.out = r.out;
+  o.budget = jc.header.budget;
+  o.force = jc.header.force;
+  const std::vector<case_spec> cases = build_cases(o);
+  const auto runs = journal_runs(jc, cases, journal_path.string());
+
+  kf_examples::result_folder out(o.out, o.force, "--resume", kept[0]);
+  stop_on_signals();
+  run_records records(cases);
+  std::set<std::pair<std::size_t, int>> journaled;
+  std::vector<nlohmann::ordered_json> known;
+  for (const auto& [jb, s] : runs) {
+    records.summaries[jb.c][static_cast<std::size_t>(jb.i)] = s;
+    journaled.emplace(jb.c, jb.i);
+    known.push_back(shard_record(cases[jb.c], jb, s));
+  }
+  std::vector<job> jobs;
+  for (const job& jb : all_jobs(cases))
+    if ((jb.i == 0 && !o.sweep) || !journaled.contains({jb.c, jb.i})) jobs.push_back(jb);
+  // The journal again, whole: the verified runs (a torn last line gone), then the new ones.
+  journal_writer journal(journal_path, jc.header, known);
+  std::cerr << "kf-hydrofoil: resuming " << runs.size() << " finished runs of "
+            << all_jobs(cases).size() << " from " << journal_path.string()
+            << (jc.dropped_torn_line ? " (its torn last line dropped)" : "") << '\n';
+  return run_campaign(out, journal, o, cases, jobs, std::move(records), journaled, command, start,
+                      "kf-hydrofoil: " + describe(o) + "; resumed with " +
+                          std::to_string(runs.size()) + " of " +
+                          std::to_string(all_jobs(cases).size()) + " runs from its journal");
+}
+
 /// merge SHARD_DIR... --out DIR: the files of the single-machine run from the shards.
 int run_merge(const merge_options& m, const std::string& command,
               std::chrono::steady_clock::time_point start) {
@@ -273,6 +365,8 @@ int run(int argc, char** argv) {
   for (int i = 0; i < argc; ++i) command += (i ? " " : "") + std::string(argv[i]);
   if (const merge_options* m = std::get_if<merge_options>(&*parsed))
     return run_merge(*m, command, start);
+  if (const resume_options* r = std::get_if<resume_options>(&*parsed))
+    return run_resume(*r, command, start);
 
   const app_options& o = std::get<app_options>(*parsed);
   const std::vector<case_spec> cases = build_cases(o);
@@ -286,20 +380,10 @@ int run(int argc, char** argv) {
   // Checks the folder and stages it before the long computation.
   kf_examples::result_folder out(o.out, o.force);
   stop_on_signals();
-
-  std::vector<case_outcome> results;
-  {
-    progress_bar bar("kf-hydrofoil", static_cast<int>(total));
-    results = run_cases(
-        cases, o.threads, [&] { bar.tick(); }, stop_requested);
-  }
-  write_results(
-      out, o, command, results,
-      [&](std::size_t c, const std::filesystem::path& to) {
-        write_timeseries_csv(to, results[c].first);
-      },
-      start, "kf-hydrofoil: " + describe(o));
-  return 0;
+  journal_writer journal(out.path(journal_file_name), {canonical_args(o), o.budget, o.force});
+  run_records records(cases);
+  return run_campaign(out, journal, o, cases, all_jobs(cases), std::move(records), {}, command,
+                      start, "kf-hydrofoil: " + describe(o));
 }
 
 }  // namespace

@@ -261,14 +261,18 @@ struct run_records {
   }
 };
 
-/// Runs `jobs` of `cases` on `threads` threads. `done` is called (serialised) after each run;
-/// when `stop` becomes true the runs under way stop at their next check (run.hpp), the workers
-/// take no more, and run_jobs throws `interrupted`.
-/// The first exception of any run is rethrown after all workers have joined.
-inline run_records run_jobs(const std::vector<case_spec>& cases, const std::vector<job>& jobs,
-                            unsigned threads, const std::function<void()>& done,
-                            const std::atomic<bool>& stop) {
-  run_records records(cases);
+/// Called (serialised) with each run that finished and its summary: a campaign's journal.
+using finished_run = std::function<void(const job&, const run_summary&)>;
+
+/// Runs `jobs` of `cases` on `threads` threads into `records` (the other runs' records are left
+/// as they are: a resumed campaign's). `done` and then `finished` are called (serialised) after
+/// each run; when `stop` becomes true the runs under way stop at their next check (run.hpp), the
+/// workers take no more, and run_jobs throws `interrupted`, the records of the runs that finished
+/// kept. The first exception of any run is rethrown after all workers have joined.
+inline void run_jobs_into(run_records& records, const std::vector<case_spec>& cases,
+                          const std::vector<job>& jobs, unsigned threads,
+                          const std::function<void()>& done, const std::atomic<bool>& stop,
+                          const finished_run& finished = {}) {
   std::atomic<std::size_t> next{0};
   std::mutex report_mutex;
   std::exception_ptr failure;
@@ -289,10 +293,12 @@ inline run_records run_jobs(const std::vector<case_spec>& cases, const std::vect
         const auto t1 = std::chrono::steady_clock::now();
         run_summary s = summarize(r);
         s.wall_s = std::chrono::duration<double>(t1 - t0).count();
-        records.summaries[jobs[j].c][static_cast<std::size_t>(jobs[j].i)] = std::move(s);
         if (jobs[j].i == 0) records.first[jobs[j].c] = std::move(r);
         const std::lock_guard<std::mutex> lock(report_mutex);
+        run_summary& kept = records.summaries[jobs[j].c][static_cast<std::size_t>(jobs[j].i)];
+        kept = std::move(s);
         if (done) done();
+        if (finished) finished(jobs[j], kept);
       } catch (const interrupted&) {
         return;  // the stop flag is up: run_jobs throws below
       } catch (...) {
@@ -311,6 +317,14 @@ inline run_records run_jobs(const std::vector<case_spec>& cases, const std::vect
   for (std::thread& t : pool) t.join();
   if (failure) std::rethrow_exception(failure);
   if (stop.load()) throw interrupted{};
+}
+
+/// run_jobs_into fresh records.
+inline run_records run_jobs(const std::vector<case_spec>& cases, const std::vector<job>& jobs,
+                            unsigned threads, const std::function<void()>& done,
+                            const std::atomic<bool>& stop) {
+  run_records records(cases);
+  run_jobs_into(records, cases, jobs, threads, done, stop);
   return records;
 }
 
