@@ -19,7 +19,15 @@ add_executable(readers_fuzz readers_fuzz.cpp)
 target_include_directories(readers_fuzz PRIVATE ${PROJECT_SOURCE_DIR}/examples)
 target_link_libraries(readers_fuzz PRIVATE kf::kf kf_warnings)  # kf::kf for its C++20
 
-foreach(target filters_fuzz options_fuzz readers_fuzz)
+# kf-hydrofoil's merge on a shard folder of arbitrary files: the shard reader and the option
+# parser, header-only (no run is made, so the example's compiled runs are not linked).
+find_package(nlohmann_json 3.10 CONFIG REQUIRED)
+add_executable(merge_fuzz merge_fuzz.cpp)
+target_include_directories(merge_fuzz PRIVATE ${PROJECT_SOURCE_DIR}/examples)
+target_link_libraries(merge_fuzz PRIVATE kf::kf kf_warnings CLI11::CLI11
+                                         nlohmann_json::nlohmann_json)
+
+foreach(target filters_fuzz options_fuzz readers_fuzz merge_fuzz)
   target_compile_options(${target} PRIVATE ${kf_fuzz_flags})
   target_link_options(${target} PRIVATE ${kf_fuzz_flags})
 endforeach()

@@ -52,12 +52,9 @@ class journal_writer {
     const std::filesystem::path fresh = file.string() + ".new";
     {
       std::ofstream f(fresh, std::ios::trunc);
-      const nlohmann::ordered_json head = {{"app", "kf-hydrofoil"},
-                                           {"journal", journal_format},
-                                           {"build", build_id()},
-                                           {"options", h.options},
-                                           {"budget", h.budget},
-                                           {"force", h.force}};
+      const nlohmann::ordered_json head = {{"app", "kf-hydrofoil"}, {"journal", journal_format},
+                                           {"build", build_id()},   {"options", h.options},
+                                           {"budget", h.budget},    {"force", h.force}};
       f << head.dump() << '\n';
       for (const nlohmann::ordered_json& r : known) f << line_of(r) << '\n';
       f.flush();
@@ -170,8 +167,8 @@ inline journal_contents read_journal(const std::filesystem::path& file) {
 /// The records of a journal decoded against the campaign's cases: each must be a run of the
 /// campaign (case, run and seed), none twice, every value finite. Returns (job, summary) pairs.
 inline std::vector<std::pair<job, run_summary>> journal_runs(const journal_contents& j,
-                                                              const std::vector<case_spec>& cases,
-                                                              const std::string& shown) {
+                                                             const std::vector<case_spec>& cases,
+                                                             const std::string& shown) {
   std::vector<std::pair<job, run_summary>> runs;
   std::set<std::pair<std::size_t, int>> seen;
   for (std::size_t k = 0; k < j.records.size(); ++k) {
@@ -181,7 +178,8 @@ inline std::vector<std::pair<job, run_summary>> journal_runs(const journal_conte
       const auto c = r.at("case").get<std::size_t>();
       const int i = r.at("run").get<int>();
       if (c >= cases.size() || i < 0 || i >= cases[c].runs ||
-          r.at("seed").get<std::uint64_t>() != cases[c].options.seed + static_cast<std::uint64_t>(i))
+          r.at("seed").get<std::uint64_t>() !=
+              cases[c].options.seed + static_cast<std::uint64_t>(i))
         throw usage_error(where + " is not a run of this campaign");
       if (!seen.emplace(c, i).second) throw usage_error(where + " repeats a run");
       const job jb{c, i};

@@ -565,13 +565,26 @@ inline merged_campaign merge_shards(const std::vector<std::filesystem::path>& di
   }
   for (const shard_header_data& s : shards) m.threads = std::max(m.threads, s.threads);
   m.cases = build_cases(m.options);
-  const std::vector<job> all = all_jobs(m.cases);
+  // Every count is checked against the files before anything of the campaign's size is made:
+  // options that claim 100000 runs of every filter must not cost gigabytes before the shards
+  // are found to hold a few records.
+  std::size_t total = 0;
+  for (const case_spec& cs : m.cases) total += static_cast<std::size_t>(cs.runs);
+  for (const shard_header_data& s : shards) {
+    if (s.jobs != total)
+      throw usage_error("merge: " + s.file + ": malformed shard file (" + std::to_string(s.jobs) +
+                        " jobs, its options make " + std::to_string(total) + ")");
+    const auto i = static_cast<std::size_t>(s.shard.index);
+    const auto count = static_cast<std::size_t>(n);
+    const std::size_t mine = total / count + (i < total % count ? 1 : 0);  // j ≡ i (mod n)
+    if (const std::size_t held = s.doc.at("records").size(); held != mine)
+      throw usage_error("merge: " + s.file + ": malformed shard file (it holds " +
+                        std::to_string(held) + " runs, shard " + name(s.shard) + " has " +
+                        std::to_string(mine) + " (truncated or edited?))");
+  }
   m.records = run_records(m.cases);
 
   for (const shard_header_data& s : shards) {
-    if (s.jobs != all.size())
-      throw usage_error("merge: " + s.file + ": malformed shard file (" + std::to_string(s.jobs) +
-                        " jobs, its options make " + std::to_string(all.size()) + ")");
     const std::vector<job> expected = shard_jobs(m.cases, s.shard);
     std::vector<nlohmann::ordered_json> written;  // the records encoded again, for the checksum
     written.reserve(expected.size());
