@@ -459,8 +459,9 @@ TEST_CASE_TEMPLATE(
     for (int k = 0; k < steps; ++k) {
       truth.step(rng);
       fixes.push_back(truth.fix(rng));
-      const bool bare_ok = bool(bare.predict(0.1)) & bool(bare.update(position_fix{}, fixes[k]));
-      bare_refused += !bare_ok;
+      const bool bare_predicted = bool(bare.predict(0.1));
+      const bool bare_updated = bool(bare.update(position_fix{}, fixes[k]));  // either way
+      bare_refused += !(bare_predicted && bare_updated);
       const long long recoveries = guarded.health().recoveries;
       const bool predicted = bool(guarded.predict(0.1));
       if (guarded.health().recoveries != recoveries) {
