@@ -178,6 +178,27 @@ def comparable(summary):
     return res
 
 
+def check_legend(summary):
+    """Every key of every result, and every state and bias key, is explained by the legend."""
+    legend = summary.get("legend")
+    check(isinstance(legend, dict), "summary.json has no legend")
+    if not isinstance(legend, dict):
+        return
+    patterns = []
+    for key in legend:
+        for name in key.split(", "):
+            patterns.append(re.compile("^" + re.sub(r"<[a-z]+>", "[a-z]+", re.escape(name)
+                                                    .replace("\\<", "<").replace("\\>", ">"))
+                                       + "$"))
+    for r in summary["results"]:
+        for key in r:
+            check(any(p.match(key) for p in patterns), "the legend does not explain %r" % key)
+        for key in list(r["states_cruise"]) + list(r["var_ratio_end"]):
+            check(key in legend["error states"], "the legend lacks the error state %r" % key)
+        for key in list(r["bias_error_end"]) + list(r["bias_sigma_end"]):
+            check(key in legend["biases"], "the legend lacks the bias %r" % key)
+
+
 def e2e(app):
     with tempfile.TemporaryDirectory() as tmp:
         a, b = os.path.join(tmp, "a"), os.path.join(tmp, "b")
@@ -203,6 +224,7 @@ def e2e(app):
         check(set(r.get("bias_sigma_end", {})) == BIAS_KEYS, "bias_sigma_end keys")
         check(set(r.get("var_ratio_end", {})) == STATE_KEYS, "var_ratio_end keys")
         check(set(r.get("requirements_met", {})) == {"trim", "aoa", "height"}, "requirements_met")
+        check_legend(s)
         for k in ("sigma_trim_deg_cruise", "sigma_aoa_deg_cruise", "sigma_height_m_cruise"):
             check(0 < r.get(k, -1) < 1, "%s = %s out of (0, 1)" % (k, r.get(k)))
         for k in ("nees_trim_cruise", "nees_aoa_cruise", "nees_height_cruise"):

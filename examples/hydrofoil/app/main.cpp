@@ -112,6 +112,7 @@ nlohmann::ordered_json summary_json(const app_options& o, const std::string& com
   nlohmann::ordered_json list = nlohmann::ordered_json::array();
   for (const case_outcome& c : results) list.push_back(case_json(c, !o.sweep));
   summary["results"] = list;
+  summary["legend"] = summary_legend();
   return summary;
 }
 

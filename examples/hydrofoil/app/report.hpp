@@ -121,6 +121,50 @@ inline nlohmann::ordered_json case_json(const case_outcome& c, bool with_timeser
   return j;
 }
 
+/// summary.json's "legend": what each key of a result is, in plain words, with its unit and frame
+/// (the spec's Part C, and the article's letters spelled out).
+inline nlohmann::ordered_json summary_legend() {
+  using json = nlohmann::ordered_json;
+  json states = json::object(), biases = json::object();
+  for (const state_unit& u : state_units()) states[u.key] = {{"unit", u.unit}, {"is", u.meaning}};
+  for (const state_unit& u : bias_units()) biases[u.key] = {{"unit", u.unit}, {"is", u.meaning}};
+  return {
+      {"scenario, filter, speed_log, runs, seed, F, sigma_hm_m, reading, speed_mps",
+       "what ran: the options behind the numbers (speed_mps for a constant-speed scenario)"},
+      {"timeseries", "the CSV of the first seed's 1 Hz time series, beside this file"},
+      {"frames",
+       "geographic N, h, E: north, up, east; body x, y, z: forward (to the bow), up (normal to "
+       "the deck), starboard (docs/spec/hydrofoil-ahrs.md, A§1)"},
+      {"trim", "pitch angle psi, bow up positive [deg]"},
+      {"height", "vertical position h of the centre of mass, up [m]"},
+      {"aoa",
+       "angle of attack alpha = arcsin(v_y / |v|): the velocity over ground in body axes, "
+       "positive when moving towards the body's +y (up) side; about -trim in level motion [deg]"},
+      {"end", "at t = 1080 s, the end of cruise"},
+      {"cruise", "over the 1 Hz epochs of 120 ... 1080 s"},
+      {"sigma_<output>_<unit>_end, sigma_<output>_<unit>_cruise",
+       "the filter's own 1 sigma of that output (sqrt(P); the angle of attack by a' P a), RMS "
+       "over the runs (over epochs and runs for cruise)"},
+      {"rms_<output>_<unit>_cruise", "the actual error's RMS over the cruise epochs and the runs"},
+      {"nees_<output>_cruise",
+       "mean of error^2 / sigma^2 over the cruise epochs and runs: 1 for a consistent filter"},
+      {"bias_error_end, bias_sigma_end",
+       "per bias (below): the estimate's RMS error over the runs and the filter's 1 sigma, at "
+       "the end"},
+      {"var_ratio_end", "per error state (below): P_ii at the end over P_ii at the start"},
+      {"states_cruise", "per error state (below): sigma, RMS error and NEES over the cruise"},
+      {"requirements_met", "trim, aoa, height: cruise sigma below the article's requirement"},
+      {"sigma_aoa_diagformula_deg_cruise",
+       "the article's formula sqrt(sum a_i^2 P_ii) for the angle of attack's sigma, which drops "
+       "the covariances (A§5 item 12)"},
+      {"turn_360", "the trim over the third turn (t_begin_s ... t_end_s): sigma, RMS, max error"},
+      {"updates", "GNSS, height and speed-log updates: attempted, accepted, rejected (gate)"},
+      {"wall_time_s", "seconds of computing, summed over the runs"},
+      {"wall_time_per_run_s", "wall_time_s over the number of runs"},
+      {"error states", states},
+      {"biases", biases}};
+}
+
 /// One entry of sweep.json.
 inline nlohmann::ordered_json sweep_json(const case_outcome& c) {
   const case_stats& s = c.stats;
