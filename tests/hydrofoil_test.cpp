@@ -10,10 +10,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "hydrofoil/app/report.hpp"
 #include "hydrofoil/article/article_filter.hpp"
 #include "hydrofoil/article/error_model.hpp"
 #include "hydrofoil/article/nominal.hpp"
@@ -924,4 +926,33 @@ TEST_CASE("the error budget runs on every scenario: SLOW and constant speeds, as
       CHECK(std::abs(shares - 1.0) < 1e-9);
     }
   }
+}
+
+TEST_CASE("a summary whose statistics are not all finite is refused, naming the statistic") {
+  // kf-hydrofoil writes no summary.json with a NaN or an infinity in it (nlohmann would write
+  // null): require_finite_statistics, called before anything is written, throws instead (exit 1).
+  std::vector<case_outcome> outcomes(2);
+  outcomes[0].spec.filter = filter_id::article;
+  outcomes[1].spec.filter = filter_id::ekf;
+  nlohmann::ordered_json summary;
+  summary["results"] = nlohmann::ordered_json::array();
+  for (int c = 0; c < 2; ++c)
+    summary["results"].push_back(
+        {{"filter", c == 0 ? "article" : "ekf"},
+         {"runs", 3},
+         {"nees_trim_cruise", 1.1},
+         {"states_cruise", {{"dK", {{"unit", "deg"}, {"nees_cruise", 0.9}}}}},
+         {"turn_360", {{"sigma_trim_deg", 0.2}}}});
+  CHECK_NOTHROW(hydrofoil::app::require_finite_statistics(summary, outcomes));
+  summary["results"][1]["states_cruise"]["dK"]["nees_cruise"] =
+      std::numeric_limits<double>::quiet_NaN();
+  CHECK_THROWS_WITH_AS(
+      hydrofoil::app::require_finite_statistics(summary, outcomes),
+      doctest::Contains("the statistic results[1].states_cruise.dK.nees_cruise of filter ekf"),
+      std::runtime_error);
+  summary["results"][1]["states_cruise"]["dK"]["nees_cruise"] = 0.9;
+  summary["results"][0]["turn_360"]["sigma_trim_deg"] = std::numeric_limits<double>::infinity();
+  CHECK_THROWS_WITH_AS(hydrofoil::app::require_finite_statistics(summary, outcomes),
+                       doctest::Contains("results[0].turn_360.sigma_trim_deg of filter article"),
+                       std::runtime_error);
 }

@@ -116,37 +116,6 @@ nlohmann::ordered_json summary_json(const app_options& o, const std::string& com
   return summary;
 }
 
-/// The path ("results[2].nees_mean_state[4]") of the first number in j that is not finite, or
-/// empty. nlohmann::json would write NaN and ±Inf as null, a statistic silently lost.
-std::string first_non_finite_number(const nlohmann::ordered_json& j, const std::string& at) {
-  if (j.is_number_float()) return std::isfinite(j.get<double>()) ? std::string() : at;
-  if (j.is_object()) {
-    for (auto it = j.begin(); it != j.end(); ++it)
-      if (std::string f = first_non_finite_number(it.value(), at + "." + it.key()); !f.empty())
-        return f;
-  } else if (j.is_array()) {
-    for (std::size_t k = 0; k < j.size(); ++k)
-      if (std::string f = first_non_finite_number(j[k], at + "[" + std::to_string(k) + "]");
-          !f.empty())
-        return f;
-  }
-  return {};
-}
-
-/// A run whose statistics are not all finite has no result to write: a runtime_error (exit 1)
-/// naming the first such statistic and its filter, and nothing is written.
-void require_finite_statistics(const nlohmann::ordered_json& summary,
-                               const std::vector<case_outcome>& results) {
-  const nlohmann::ordered_json& list = summary.at("results");
-  for (std::size_t c = 0; c < list.size(); ++c)
-    if (const std::string f =
-            first_non_finite_number(list[c], "results[" + std::to_string(c) + "]");
-        !f.empty())
-      throw std::runtime_error("the statistic " + f + " of filter " + name(results[c].spec.filter) +
-                               " is not finite (a run diverged or an option overflowed it); "
-                               "nothing was written");
-}
-
 /// Writes the files of a complete Monte Carlo (sweep.json or the time series, then
 /// summary.json), commits them and prints the result table. `write_ts(c, path)` writes the CSV
 /// of case c's first seed. The same for a single-machine run and a merge.
