@@ -42,13 +42,7 @@ class result_folder {
     const std::string shown = option_ + " " + target.string();
     if (target.filename().empty() || target.filename() == "." || target.filename() == "..")
       throw folder_error(shown + ": give a folder name (without a trailing /)");
-    const bool exists = fs::exists(fs::symlink_status(target, ec));
-    if (exists && !fs::is_directory(target, ec))
-      throw folder_error(shown + ": exists and is not a folder");
-    if (exists && !replace)
-      throw folder_error(shown +
-                         ": exists (from an earlier run?); choose another folder or add --force "
-                         "to replace it");
+    check_target("(from an earlier run?); choose another folder or add --force to replace it");
     const fs::path parent = fs::absolute(target, ec).parent_path();
     // The parents this run creates, deepest first, to remove them again if it fails.
     for (fs::path p = parent; !p.empty() && !fs::exists(p, ec); p = p.parent_path()) {
@@ -81,16 +75,7 @@ class result_folder {
   result_folder(const std::filesystem::path& target, bool replace, std::string option,
                 std::filesystem::path kept_staging)
       : target_(target), option_(std::move(option)), replace_(replace) {
-    namespace fs = std::filesystem;
-    std::error_code ec;
-    const std::string shown = option_ + " " + target.string();
-    const bool exists = fs::exists(fs::symlink_status(target, ec));
-    if (exists && !fs::is_directory(target, ec))
-      throw folder_error(shown + ": exists and is not a folder");
-    if (exists && !replace)
-      throw folder_error(shown +
-                         ": exists (the interrupted run's folder appeared since?); add "
-                         "--force to replace it");
+    check_target("(the interrupted run's folder appeared since?); add --force to replace it");
     staging_ = std::move(kept_staging);
     keep_ = true;  // until it commits, the adopted work stays
   }
@@ -166,6 +151,18 @@ class result_folder {
   }
 
  private:
+  /// Refuses a target that exists and is not a folder, or exists and may not be replaced
+  /// (`advice` follows "exists" in that message).
+  void check_target(const char* advice) const {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    const std::string shown = option_ + " " + target_.string();
+    const bool exists = fs::exists(fs::symlink_status(target_, ec));
+    if (exists && !fs::is_directory(target_, ec))
+      throw folder_error(shown + ": exists and is not a folder");
+    if (exists && !replace_) throw folder_error(shown + ": exists " + advice);
+  }
+
   void remove_created() {
     std::error_code ec;
     for (const std::filesystem::path& p : created_) std::filesystem::remove(p, ec);  // if empty
