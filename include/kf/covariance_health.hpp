@@ -24,6 +24,7 @@
 
 #include "kf/chi_square.hpp"
 #include "kf/concepts.hpp"
+#include "kf/detail/checks.hpp"
 #include "kf/result.hpp"
 #include "kf/types.hpp"
 
@@ -115,7 +116,8 @@ void validate(const covariance_health<N, Scalar>& h) {
                    h.recovery_after_refusals);
   if (h.recovery_after_refusals > 0) {
     const auto& P = h.recovery_covariance;
-    if (!P.allFinite() || P != P.transpose() ||
+    // Symmetric to rounding, as every filter's P0 must be (plausible_covariance), then definite.
+    if (!P.allFinite() || !plausible_covariance(P) ||
         Eigen::LLT<matrix<N, N, Scalar>>(P).info() != Eigen::Success)
       invalid_health("recovery_covariance must be symmetric positive definite%s",
                      P.allFinite() ? "" : " (it holds a NaN or an Inf)");
