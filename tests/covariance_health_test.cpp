@@ -367,15 +367,9 @@ TEST_CASE("a covariance_health policy out of range is rejected, naming the field
 }
 
 namespace {
-/// A position fix whose R is symmetric and indefinite: every filter refuses it
-/// (not_positive_definite), a refusal that is not the gate's and not bad input.
-struct indefinite_fix {
-  using state = kf::vector<2>;
-  using measurement = kf::vector<1>;
-  template <class T>
-  kf::vector<1, T> h(const kf::vector<2, T>& x) const {
-    return kf::vector<1, T>{x[0]};
-  }
+/// position_fix with a symmetric, indefinite R: every filter refuses it (not_positive_definite),
+/// a refusal that is not the gate's and not bad input.
+struct indefinite_fix : position_fix {
   kf::matrix<1, 1> R(const state&) const { return kf::matrix<1, 1>{{-0.25}}; }
 };
 
