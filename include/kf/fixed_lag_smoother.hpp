@@ -11,6 +11,7 @@
 #include <cstddef>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <utility>
 
 #include "kf/concepts.hpp"
@@ -26,11 +27,12 @@ namespace kf {
 /// step i ← i + 1 failed.
 template <class Filter>
 struct [[nodiscard]] smoothed_estimate {
-  kf::status status = kf::status::accepted;
-  std::size_t step = 0;  ///< j, the step this is the estimate of
-  std::size_t failed_step = 0;
-  gaussian_estimate<Filter> estimate;  ///< in the filter's representation (P, or S)
+  kf::status status = kf::status::accepted;  ///< accepted, or why a backward step failed
+  std::size_t step = 0;                      ///< j, the step this is the estimate of
+  std::size_t failed_step = 0;               ///< i, when the backward step i ← i + 1 failed
+  gaussian_estimate<Filter> estimate;        ///< in the filter's representation (P, or S)
 
+  /// True when the estimate was smoothed (status accepted).
   constexpr explicit operator bool() const noexcept { return status == kf::status::accepted; }
 };
 
@@ -88,11 +90,11 @@ class fixed_lag_smoother {
                 "fixed-size ring buffer: the model's input type must be default-constructible");
 
  public:
-  using filter_type = Filter;
-  using estimate_type = gaussian_estimate<Filter>;
-  using input = typename Filter::input;
-  using scalar = scalar_of<typename Filter::state>;
-  static constexpr std::size_t lag = Lag;
+  using filter_type = Filter;                        ///< the filter it runs
+  using estimate_type = gaussian_estimate<Filter>;   ///< one step's estimate (x, and P or S)
+  using input = typename Filter::input;              ///< the process model's input
+  using scalar = scalar_of<typename Filter::state>;  ///< the filter's scalar type
+  static constexpr std::size_t lag = Lag;            ///< Lag, the window's length in steps
 
   /// Takes the filter; its current estimate is step 0.
   explicit fixed_lag_smoother(Filter filter) : filter_(std::move(filter)) {
@@ -117,11 +119,20 @@ class fixed_lag_smoother {
   /// The filter's update(model, z); on success the newest step takes the updated estimate.
   template <class Measurement>
   auto update(const Measurement& model, const detail::safe_measurement<Measurement>& z) {
-    auto result = filter_.update(model, z);
-    if (result) filtered_[slot(newest())] = estimate_type(filter_);
-    return result;
+    return update_with(model, z);
   }
 
+  /// The same for z of another type, passed on as it is: the filter converts an Eigen
+  /// expression of the measurement's size, and refuses anything else with kf's message.
+  template <class Measurement, class Z>
+  requires(
+      !std::is_same_v<std::remove_cvref_t<Z>,
+                      detail::safe_measurement<Measurement>>) auto update(const Measurement& model,
+                                                                          const Z& z) {
+    return update_with(model, z);
+  }
+
+  /// The filter, at the newest step.
   const Filter& filter() const { return filter_; }
   /// k, the newest step (0 at construction).
   std::size_t newest() const { return steps_ - 1; }
@@ -152,6 +163,13 @@ class fixed_lag_smoother {
   }
 
  private:
+  template <class Measurement, class Z>
+  auto update_with(const Measurement& model, const Z& z) {
+    auto result = filter_.update(model, z);
+    if (result) filtered_[slot(newest())] = estimate_type(filter_);
+    return result;
+  }
+
   static std::size_t slot(std::size_t step) { return step % (Lag + 1); }
 
   void push(const input& u, scalar dt) {

@@ -27,11 +27,13 @@ namespace kf {
 template <class Filter>
 class gaussian_estimate {
  public:
-  using state = typename Filter::state;
-  using scalar = scalar_of<state>;
-  using covariance = typename Filter::covariance;
+  using state = typename Filter::state;            ///< the filter's state type
+  using scalar = scalar_of<state>;                 ///< the filter's scalar type
+  using covariance = typename Filter::covariance;  ///< N × N, the type of P (and of S)
+  /// True for a square-root filter's estimate: it stores S, and sqrt_P() exists.
   static constexpr bool square_root = square_root_filter<Filter>;
 
+  /// NaN throughout (see above).
   gaussian_estimate()
       : x_(state::Constant(std::numeric_limits<scalar>::quiet_NaN())),
         stored_(covariance::Constant(std::numeric_limits<scalar>::quiet_NaN())) {}
@@ -43,6 +45,7 @@ class gaussian_estimate {
   /// filters).
   gaussian_estimate(const state& x, const covariance& stored) : x_(x), stored_(stored) {}
 
+  /// The state estimate x.
   const state& x() const { return x_; }
 
   /// P: the stored matrix, or S Sᵀ formed on request for a square-root filter.
@@ -71,8 +74,8 @@ class gaussian_estimate {
 /// kf::no_input for a model without input).
 template <class Filter>
 struct prediction {
-  typename Filter::input u{};
-  scalar_of<typename Filter::state> dt = 0;
+  typename Filter::input u{};                ///< u, the input of the predict
+  scalar_of<typename Filter::state> dt = 0;  ///< dt, its time step
 };
 
 /// A stored forward pass: the filtered estimates of steps 0..n and the n predictions between
@@ -90,11 +93,11 @@ class forward_pass {
                 "kf::sr_ekf or kf::sr_ukf)");
 
  public:
-  using filter_type = Filter;
-  using estimate_type = gaussian_estimate<Filter>;
-  using prediction_type = prediction<Filter>;
-  using input = typename Filter::input;
-  using scalar = scalar_of<typename Filter::state>;
+  using filter_type = Filter;                        ///< the filter whose pass it stores
+  using estimate_type = gaussian_estimate<Filter>;   ///< one step's estimate (x, and P or S)
+  using prediction_type = prediction<Filter>;        ///< one prediction's (u, dt)
+  using input = typename Filter::input;              ///< the process model's input
+  using scalar = scalar_of<typename Filter::state>;  ///< the filter's scalar type
 
   /// Starts the pass at the filter's current estimate (step 0).
   explicit forward_pass(const Filter& filter) { filtered_.emplace_back(filter); }
@@ -162,9 +165,9 @@ class recorder {
                 "kf::sr_ukf)");
 
  public:
-  using filter_type = Filter;
-  using input = typename Filter::input;
-  using scalar = scalar_of<typename Filter::state>;
+  using filter_type = Filter;                        ///< the filter it owns
+  using input = typename Filter::input;              ///< the process model's input
+  using scalar = scalar_of<typename Filter::state>;  ///< the filter's scalar type
 
   /// Takes the filter; its current estimate is step 0.
   explicit recorder(Filter filter) : filter_(std::move(filter)), pass_(filter_) {}
@@ -187,16 +190,34 @@ class recorder {
   /// The filter's update(model, z); on success the newest step takes the updated estimate.
   template <class Measurement>
   auto update(const Measurement& model, const detail::safe_measurement<Measurement>& z) {
+    return update_with(model, z);
+  }
+
+  /// The same for z of another type, passed on as it is: the filter converts an Eigen
+  /// expression of the measurement's size, and refuses anything else with kf's message.
+  template <class Measurement, class Z>
+  requires(
+      !std::is_same_v<std::remove_cvref_t<Z>,
+                      detail::safe_measurement<Measurement>>) auto update(const Measurement& model,
+                                                                          const Z& z) {
+    return update_with(model, z);
+  }
+
+  /// The filter, at the newest step.
+  const Filter& filter() const { return filter_; }
+  /// The record so far, as kf::smooth takes it.
+  const forward_pass<Filter>& pass() const { return pass_; }
+  /// Allocates room for `steps` steps at once (forward_pass::reserve).
+  void reserve(std::size_t steps) { pass_.reserve(steps); }
+
+ private:
+  template <class Measurement, class Z>
+  auto update_with(const Measurement& model, const Z& z) {
     auto result = filter_.update(model, z);
     if (result) pass_.replace_last(filter_);
     return result;
   }
 
-  const Filter& filter() const { return filter_; }
-  const forward_pass<Filter>& pass() const { return pass_; }
-  void reserve(std::size_t steps) { pass_.reserve(steps); }
-
- private:
   Filter filter_;
   forward_pass<Filter> pass_;
 };

@@ -1,4 +1,6 @@
 // expect: sigma_point_scheme
+// errors with GNU: 2 (g++ also refuses the declaration of a filter whose type it could not form)
+//
 // A second template argument that is not a sigma-point scheme: the constraint names the concept.
 #include <kf/kf.hpp>
 

@@ -80,11 +80,46 @@ class filter_shell {
   static constexpr bool unscented = !std::is_void_v<typename traits::scheme_type>;
 
  private:
-  static_assert(check_process_model<process_type>());
   using scheme_or_void = typename traits::scheme_type;
-  static_assert(check_filter_process<process_type, scheme_or_void, square_root>());
+  // The model's checks (requirements.hpp) report each mistake by a static_assert of their own
+  // and say whether the model passed. A model that did not stops here: the members that use it
+  // are not instantiated, so the compiler shows kf's message and nothing that cascades from the
+  // same mistake (docs/compile-errors.md). What the filter needs beyond a valid process model is
+  // checked only once the model itself is.
+  static constexpr bool process_valid = check_process_model<process_type>();
+  static constexpr bool model_valid = [] {
+    if constexpr (process_valid) {
+      return check_filter_process<process_type, scheme_or_void, square_root>();
+    } else {
+      return false;
+    }
+  }();
+  // Declared with the class, so that the checks run when the filter type is formed (a filter
+  // that is only constructed is checked too), not when a member first uses model_valid.
+  using checked = std::bool_constant<model_valid>;
   using transform =
       std::conditional_t<unscented, unscented_transform<process_type, scheme_or_void>, absent>;
+
+  /// The same for one update: the measurement model, what this filter needs of it (H, or its
+  /// automatic differentiation, for the linearising filters), and then the argument z.
+  /// Each check is named only where the ones before it passed: naming a check instantiates it,
+  /// even on the right of a `&&` that is false.
+  template <class Measurement, class Z>
+  static constexpr bool update_valid() {
+    if constexpr (!model_valid) {
+      return false;
+    } else if constexpr (!check_measurement_model<Measurement, state, N>()) {
+      return false;
+    } else if constexpr (!unscented) {
+      if constexpr (!check_linearizable_measurement<Measurement, square_root, N>()) {
+        return false;
+      } else {
+        return check_measurement_argument<Z, Measurement>();
+      }
+    } else {
+      return check_measurement_argument<Z, Measurement>();
+    }
+  }
 
  public:
   /// Propagates over dt for a model without input.
@@ -102,35 +137,25 @@ class filter_shell {
   template <class Measurement>
   update_result<dim<safe_measurement<Measurement>>, scalar> update(
       const Measurement& model, const safe_measurement<Measurement>& z) {
-    static_assert(check_measurement_model<Measurement, state, N>());
-    constexpr int M = dim<safe_measurement<Measurement>>;
-    update_result<M, scalar> result;
-    if (!finite(z)) {
-      result.status = status::non_finite_input;
-      return result;
+    if constexpr (!update_valid<Measurement, safe_measurement<Measurement>>()) {
+      return {};
+    } else {
+      return fuse(model, z);
     }
-    const auto observed = observe(model);
-    const matrix<M, M, scalar> R = model.R(x_);
-    if (!finite(observed) || !finite(R)) {
-      result.status = status::non_finite_model;
-      return result;
+  }
+
+  /// The same for z of another type: an Eigen expression of the measurement's size and scalar
+  /// is converted; anything else is refused with kf's message, naming the sizes found and
+  /// expected (instead of Eigen's YOU_MIXED_MATRICES_OF_DIFFERENT_SIZES from the conversion).
+  template <class Measurement, class Z>
+  requires(!std::is_same_v<std::remove_cvref_t<Z>, safe_measurement<Measurement>>)
+      update_result<dim<safe_measurement<Measurement>>, scalar> update(const Measurement& model,
+                                                                       const Z& z) {
+    if constexpr (!update_valid<Measurement, Z>()) {
+      return {};
+    } else {
+      return fuse(model, safe_measurement<Measurement>(z));
     }
-    const auto sqrt_R = cholesky_factor(R);
-    if (!sqrt_R) {
-      result.status = status::not_positive_definite;
-      return result;
-    }
-    const vector<M, scalar> zhat = predicted_measurement(model, observed);
-    result.innovation = residual(model, z, zhat);
-    if (!finite(result.innovation)) {  // z ⊖ ẑ overflowed
-      result.status = status::non_finite_input;
-      return result;
-    }
-    tangent dx;
-    covariance C;
-    result.status = self().correct(model, observed, zhat, R, *sqrt_R, result, dx, C);
-    if (result.status == status::accepted) result.status = commit(boxplus(model_, x_, dx), C);
-    return result;
   }
 
   /// Replaces x and P (factored here for the filters that keep a factor): a re-initialisation,
@@ -221,13 +246,47 @@ class filter_shell {
  private:
   const Derived& self() const { return static_cast<const Derived&>(*this); }
 
+  /// One update on a valid model and z: the protocol's opening checks, the filter's correction,
+  /// the commit.
+  template <class Measurement>
+  update_result<dim<safe_measurement<Measurement>>, scalar> fuse(
+      const Measurement& model, const safe_measurement<Measurement>& z) {
+    constexpr int M = dim<safe_measurement<Measurement>>;
+    update_result<M, scalar> result;
+    if (!finite(z)) {
+      result.status = status::non_finite_input;
+      return result;
+    }
+    const auto observed = observe(model);
+    const matrix<M, M, scalar> R = model.R(x_);
+    if (!finite(observed) || !finite(R)) {
+      result.status = status::non_finite_model;
+      return result;
+    }
+    const auto sqrt_R = cholesky_factor(R);
+    if (!sqrt_R) {
+      result.status = status::not_positive_definite;
+      return result;
+    }
+    const vector<M, scalar> zhat = predicted_measurement(model, observed);
+    result.innovation = residual(model, z, zhat);
+    if (!finite(result.innovation)) {  // z ⊖ ẑ overflowed
+      result.status = status::non_finite_input;
+      return result;
+    }
+    tangent dx;
+    covariance C;
+    result.status = self().correct(model, observed, zhat, R, *sqrt_R, result, dx, C);
+    if (result.status == status::accepted) result.status = commit(boxplus(model_, x_, dx), C);
+    return result;
+  }
+
   /// h and H at x (linearising filters), or χ and h(χ) at the sigma points of (x, P).
   template <class Measurement>
   auto observe(const Measurement& model) const {
     if constexpr (unscented) {
       return ut_.observe(model_, model, x_, factor());
     } else {
-      static_assert(check_linearizable_measurement<Measurement, square_root, N>());
       return linearize_h(model_, model, x_);
     }
   }
@@ -252,6 +311,14 @@ class filter_shell {
   }
 
   predict_result propagate(const input& u, scalar dt) {
+    if constexpr (!model_valid) {
+      return {};  // the model's mistake is reported by its check; nothing more is compiled
+    } else {
+      return propagate_valid(u, dt);
+    }
+  }
+
+  predict_result propagate_valid(const input& u, scalar dt) {
     if (!valid_dt(dt)) return {status::invalid_time_step};
     if (!all_finite(u)) return {status::non_finite_input};
     const auto evaluated = evaluate_process(u, dt);

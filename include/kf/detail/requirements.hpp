@@ -94,13 +94,18 @@ constexpr bool boxplus_takes_tangent() {
   }
 }
 
-/// What every filter needs of its process model. Instantiated as a base-free check object.
+/// What every filter needs of its process model: one static_assert per missing piece, each only
+/// where the pieces it depends on are there (a mistake is reported once, not again through what
+/// follows from it). Returns whether the model passed, so that the filter stops every member that
+/// would otherwise fail on the same mistake with errors of its own (docs/compile-errors.md).
 template <class Process>
 constexpr bool check_process_model() {
   static_assert(declares_state<Process>,
                 "kf: the process model needs `using state = kf::vector<N>;` (a fixed-size "
                 "kf::vector: state dimensions are compile-time constants)");
-  if constexpr (declares_state<Process>) {
+  if constexpr (!declares_state<Process>) {
+    return false;
+  } else {
     static_assert(has_transition<Process>,
                   "kf: the process model needs the transition `state f(const state& x, double dt) "
                   "const` (or `state f(const state& x, const input& u, double dt) const` when it "
@@ -109,30 +114,102 @@ constexpr bool check_process_model() {
                   "kf: the process model needs the process noise `kf::matrix<N, N> Q(const state& "
                   "x, double dt) const` (or `Q(x, u, dt)` with an input); "
                   "kf::discretize_van_loan builds it from a continuous model");
+    constexpr bool jacobian_fits = !declares_any_F<Process> || has_transition_jacobian<Process>;
     if constexpr (declares_tangent<Process>) {
-      static_assert((has_manifold_operations<Process> && boxplus_takes_tangent<Process>()) ||
-                        tangent_dim<Process> == state_dim<Process>,
+      constexpr bool manifold_fits =
+          (has_manifold_operations<Process> && boxplus_takes_tangent<Process>()) ||
+          tangent_dim<Process> == state_dim<Process>;
+      static_assert(manifold_fits,
                     "kf: the process model declares `using tangent = kf::vector<K>;` and so needs "
                     "`state boxplus(const state& x, const tangent& d) const` returning the state "
                     "and `tangent boxminus(const state& a, const state& b) const` returning a "
                     "kf::vector<K> (the shapes are checked); kf/so3.hpp has them for a unit "
                     "quaternion");
-      static_assert(!declares_any_F<Process> || has_transition_jacobian<Process>,
+      static_assert(jacobian_fits,
                     "kf: on a manifold the process model's `F` must return a kf::matrix<K, K> "
                     "with K the tangent's size (the Jacobian of the error, ∂[f(x ⊞ δ) ⊟ f(x)]/∂δ) "
                     "and the state's scalar");
+      return has_transition<Process> && has_process_noise<Process> && manifold_fits &&
+             jacobian_fits;
     } else {
-      static_assert(!declares_any_F<Process> || has_transition_jacobian<Process>,
+      static_assert(jacobian_fits,
                     "kf: the process model's `F` must return a kf::matrix<N, N> with N the state's "
                     "size and the state's scalar (its RowsAtCompileTime and ColsAtCompileTime are "
                     "checked)");
+      return has_transition<Process> && has_process_noise<Process> && jacobian_fits;
     }
   }
-  return true;
+}
+
+/// The number of rows of what `h(x)` returns for the model's state, or -1 when it cannot be
+/// called so or returns no fixed-size Eigen vector.
+template <class M>
+constexpr int h_rows() {
+  if constexpr (requires(const M& m, const state_of<M>& x) { m.h(x); }) {
+    using returned = std::remove_cvref_t<decltype(std::declval<const M&>().h(
+        std::declval<const state_of<M>&>()))>;
+    if constexpr (requires { returned::RowsAtCompileTime; }) return returned::RowsAtCompileTime;
+  }
+  return -1;
+}
+
+/// h returns the measurement's size: the compilers print both numbers with this one message
+/// (g++ as `[with int h_returns = 3; int measurement_has = 2]`, clang++ as `'3 == 2'`).
+template <int h_returns, int measurement_has>
+constexpr bool h_size_agrees() {
+  static_assert(h_returns == measurement_has,
+                "kf: the measurement model's `h` returns a kf::vector of another size than its "
+                "`measurement` (h_returns and measurement_has are the two sizes)");
+  return h_returns == measurement_has;
+}
+
+/// T is an Eigen matrix or expression: it has a compile-time shape and a scalar.
+template <class T>
+concept eigen_shaped = requires {
+  T::RowsAtCompileTime;
+  T::ColsAtCompileTime;
+  typename T::Scalar;
+};
+
+/// z has the measurement's size (the compilers print the numbers, as for h_size_agrees; a
+/// dynamic size reads -1).
+template <int z_rows, int z_cols, int measurement_has>
+constexpr bool z_size_agrees() {
+  static_assert(z_cols == 1 && z_rows == measurement_has,
+                "kf: update(model, z): z is not a vector of the model's `measurement` size "
+                "(z_rows by z_cols against measurement_has by 1; a dynamic size reads -1: pass a "
+                "fixed-size kf::vector<M>)");
+  return z_cols == 1 && z_rows == measurement_has;
+}
+
+/// The measurement z given to update is the model's measurement type, or a fixed-size Eigen
+/// vector expression of its size and scalar (which update converts).
+template <class Z, class Measurement>
+constexpr bool check_measurement_argument() {
+  using z_type = std::remove_cvref_t<Z>;
+  if constexpr (!eigen_shaped<z_type>) {
+    static_assert(eigen_shaped<z_type>,
+                  "kf: update(model, z): z must be the model's `measurement`, a kf::vector<M> "
+                  "(or an Eigen expression of that size)");
+    return false;
+  } else {
+    constexpr int M = dim<safe_measurement<Measurement>>;
+    constexpr bool fits = z_type::ColsAtCompileTime == 1 && z_type::RowsAtCompileTime == M;
+    if constexpr (!fits) {
+      return z_size_agrees<z_type::RowsAtCompileTime, z_type::ColsAtCompileTime, M>();
+    } else {
+      static_assert(
+          std::is_same_v<typename z_type::Scalar, scalar_of<safe_measurement<Measurement>>>,
+          "kf: update(model, z): z's scalar is not the measurement's (cast it: "
+          "`z.cast<double>()`)");
+      return std::is_same_v<typename z_type::Scalar, scalar_of<safe_measurement<Measurement>>>;
+    }
+  }
 }
 
 /// What every filter needs of a measurement model used with a filter over `State` whose error
-/// space has K dimensions (K = N unless the process model declares a tangent).
+/// space has K dimensions (K = N unless the process model declares a tangent). Like
+/// check_process_model, it reports each mistake once and returns whether the model passed.
 template <class Measurement, class State, int K = dim<State>>
 constexpr bool check_measurement_model() {
   static_assert(declares_state<Measurement>,
@@ -140,28 +217,43 @@ constexpr bool check_measurement_model() {
   static_assert(declares_measurement<Measurement>,
                 "kf: the measurement model needs `using measurement = kf::vector<M>;` "
                 "(fixed size)");
-  if constexpr (declares_state<Measurement> && declares_measurement<Measurement>) {
+  if constexpr (!declares_state<Measurement> || !declares_measurement<Measurement>) {
+    return false;
+  } else if constexpr (!std::is_same_v<typename Measurement::state, State>) {
     static_assert(std::is_same_v<typename Measurement::state, State>,
                   "kf: the measurement model's `state` is not the filter's state type");
+    return false;
+  } else {
+    constexpr int rows = h_rows<Measurement>();
+    constexpr bool size_fits = [] {
+      if constexpr (rows == -1) {
+        return true;  // no h to measure, or no fixed size: has_observation's message says which
+      } else {
+        return h_size_agrees<rows, measurement_dim<Measurement>>();
+      }
+    }();
     static_assert(
-        has_observation<Measurement>,
+        !size_fits || has_observation<Measurement>,
         "kf: the measurement model needs `measurement h(const state& x) const`, returning "
         "a kf::vector<M> of the measurement's size");
     static_assert(has_measurement_noise<Measurement>,
                   "kf: the measurement model needs the noise covariance `kf::matrix<M, M> R(const "
                   "state& x) const`");
+    constexpr bool jacobian_fits =
+        !declares_any_H<Measurement> || has_observation_jacobian<Measurement, K>;
     if constexpr (K == dim<State>) {
-      static_assert(!declares_any_H<Measurement> || has_observation_jacobian<Measurement, K>,
+      static_assert(jacobian_fits,
                     "kf: the measurement model's `H` must return a kf::matrix<M, N> (M the "
                     "measurement's size, N the state's) with the state's scalar");
     } else {
-      static_assert(!declares_any_H<Measurement> || has_observation_jacobian<Measurement, K>,
+      static_assert(jacobian_fits,
                     "kf: on a manifold the measurement model's `H` must return a kf::matrix<M, K> "
                     "(M the measurement's size, K the process model's tangent size: ∂h(x ⊞ δ)/∂δ) "
                     "with the state's scalar");
     }
+    return size_fits && has_observation<Measurement> && has_measurement_noise<Measurement> &&
+           jacobian_fits;
   }
-  return true;
 }
 
 /// What a filter needs of its process model beyond check_process_model: F, analytic or by
@@ -213,7 +305,11 @@ constexpr bool check_filter_process() {
                   "`template <int N, class Scalar> kf::sigma_weights<N, count<N>, Scalar> "
                   "weights() const`)");
   }
-  return true;
+  if constexpr (std::is_void_v<Scheme>) {
+    return !process_model<Process> || linearizable_process_model<Process>;
+  } else {
+    return sigma_point_scheme_for<Scheme, dim<safe_tangent<Process>>>;
+  }
 }
 
 /// What kf::ekf and kf::sr_ekf need of a measurement model beyond check_measurement_model: H,
@@ -234,7 +330,7 @@ constexpr bool check_linearizable_measurement() {
                   "(`template <class T> kf::vector<M, T> h(const kf::vector<N, T>& x) const`); "
                   "kf::sr_ukf needs neither, and kf::with_numeric_jacobians<Model> adds H");
   }
-  return true;
+  return ok;
 }
 
 }  // namespace kf::detail
