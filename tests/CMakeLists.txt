@@ -33,8 +33,10 @@ foreach(source ${test_sources})
   kf_add_test(${name} ${source})
 endforeach()
 
-# The bad-input matrix test compares its outcomes with the table of docs/robustness.md.
+# The bad-input matrix test compares its outcomes with the tables of docs/robustness.md; its float
+# table is a second translation unit, so that the two compile in parallel.
 if(TARGET filters_robustness_test)
+  target_sources(filters_robustness_test PRIVATE filters_robustness_float.cpp)
   target_compile_definitions(filters_robustness_test PRIVATE KF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
 

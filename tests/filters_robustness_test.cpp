@@ -17,6 +17,7 @@
 #include <utility>
 #include <vector>
 
+#include "support/bad_input_matrix.hpp"
 #include "support/filter_variants.hpp"
 
 using namespace kf::testing;
@@ -223,354 +224,32 @@ TEST_CASE_TEMPLATE(
 }
 
 // ---------------------------------------------------------------------------------------------
-// The bad-input matrix (docs/robustness.md): every kind of bad input, bad model output and
-// numerical breakdown, against each filter. Each case gets a typed status or, at construction,
-// std::invalid_argument; whatever is not accepted leaves x and P bitwise unchanged. The outcomes
-// are rendered as the table of docs/robustness.md and compared with it, so the page is the
-// specification and this test proves it.
+// The bad-input matrix (docs/robustness.md; support/bad_input_matrix.hpp, shared with the float
+// table of filters_robustness_float.cpp) and models that throw.
 
 namespace {
 
 constexpr double not_a_number = std::numeric_limits<double>::quiet_NaN();
 constexpr double infinity = std::numeric_limits<double>::infinity();
 
-/// What a faulty model does wrong; `none` is a correct model.
-enum class fault {
-  none,
-  f_nan,           ///< f returns NaN
-  f_overflow,      ///< f scales the state by 1e200, so F P Fᵀ overflows
-  collapse,        ///< f maps every state to the origin and Q = 0: P⁻ = 0
-  Q_nan,           ///< Q holds a NaN
-  Q_asymmetric,    ///< Q₀₁ ≠ Q₁₀
-  Q_indefinite,    ///< Q symmetric with a negative eigenvalue
-  h_nan,           ///< h returns NaN
-  R_nan,           ///< R holds a NaN
-  R_asymmetric,    ///< R₀₁ ≠ R₁₀
-  R_indefinite,    ///< R symmetric with a negative eigenvalue
-  R_zero,          ///< R = 0
-  R_near_perfect,  ///< R = 1e-30 I next to P ≈ I: the posterior variance is 1e-30 of the prior
-  f_throws,        ///< f throws model_error (so do Q, h and R below)
-  Q_throws,
-  h_throws,
-  R_throws,
-};
-
-/// What a model that fails by throwing throws.
-struct model_error : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
-
-/// Constant velocity driven by an acceleration input u, with a fault switched on at run time (one
-/// model type, so each filter is instantiated once). f is a template: the EKFs differentiate it.
-struct faulty_process {
-  using state = kf::vector<2>;
-  using input = double;
-  fault kind = fault::none;
-
-  template <class T>
-  kf::vector<2, T> f(const kf::vector<2, T>& x, const input& u, double dt) const {
-    if (kind == fault::f_nan) return {x[0] * not_a_number, x[1]};
-    if (kind == fault::f_overflow) return {1e200 * x[0], 1e200 * x[1]};
-    if (kind == fault::collapse) return {0.0 * x[0], 0.0 * x[1]};
-    if (kind == fault::f_throws) throw model_error("f");
-    return {x[0] + dt * x[1] + 0.5 * dt * dt * u, x[1] + dt * u};
-  }
-  kf::matrix<2, 2> Q(const state&, const input&, double dt) const {
-    const double q = 0.1;
-    kf::matrix<2, 2> Q = q * kf::matrix<2, 2>{{dt * dt * dt / 3, dt * dt / 2}, {dt * dt / 2, dt}};
-    if (kind == fault::collapse) Q.setZero();
-    if (kind == fault::Q_nan) Q(1, 1) = not_a_number;
-    if (kind == fault::Q_asymmetric) Q(0, 1) += 0.5 * dt;
-    if (kind == fault::Q_indefinite) Q = kf::matrix<2, 2>{{1.0, 2.0}, {2.0, 1.0}};
-    if (kind == fault::Q_throws) throw model_error("Q");
-    return Q;
-  }
-};
-
-/// Position and velocity measured directly, with a fault switched on at run time.
-struct faulty_fix {
-  using state = kf::vector<2>;
-  using measurement = kf::vector<2>;
-  fault kind = fault::none;
-
-  template <class T>
-  kf::vector<2, T> h(const kf::vector<2, T>& x) const {
-    if (kind == fault::h_nan) return {x[0] * not_a_number, x[1]};
-    if (kind == fault::h_throws) throw model_error("h");
-    return x;
-  }
-  kf::matrix<2, 2> R(const state&) const {
-    kf::matrix<2, 2> R{{0.25, 0.0}, {0.0, 0.04}};
-    if (kind == fault::R_nan) R(0, 0) = not_a_number;
-    if (kind == fault::R_asymmetric) R(0, 1) = 0.05;
-    if (kind == fault::R_indefinite) R = kf::matrix<2, 2>{{1.0, 2.0}, {2.0, 1.0}};
-    if (kind == fault::R_zero) R.setZero();
-    if (kind == fault::R_near_perfect) R = 1e-30 * kf::matrix<2, 2>::Identity();
-    if (kind == fault::R_throws) throw model_error("R");
-    return R;
-  }
-};
-
-/// The filter of a column, from (model, x0, P0, options): kf::sr_ukf in the column's update form.
-template <class Filter>
-Filter make_filter(const kf::vector<2>& x0, const kf::matrix<2, 2>& P0,
-                   const kf::filter_options& options = {}, bool downdate_form = false) {
-  if constexpr (std::is_same_v<Filter, kf::sr_ukf<faulty_process>>)
-    return Filter(faulty_process{}, x0, P0, options,
-                  downdate_form ? kf::sr_update_form::downdate : kf::sr_update_form::joint);
-  else
-    return Filter(faulty_process{}, x0, P0, options);
-}
-
-/// x and P (for the square-root filters, their factor) before a step.
-template <class Filter>
-struct before_step {
-  kf::vector<2> x;
-  kf::matrix<2, 2> P;
-  explicit before_step(const Filter& f) : x(f.x()), P(covariance_storage(f)) {}
-  static kf::matrix<2, 2> covariance_storage(const Filter& f) {
-    if constexpr (requires { f.sqrt_P(); })
-      return f.sqrt_P();
-    else
-      return f.P();
-  }
-  bool unchanged(const Filter& f) const {
-    return bitwise_equal(f.x(), x) && bitwise_equal(covariance_storage(f), P);
-  }
-};
-
-/// The table's rows: a label (the first column of docs/robustness.md) and what it does.
-enum class row_kind { construct, predict, update };
-struct bad_input_row {
-  const char* label;
-  row_kind kind;
-  fault model_fault = fault::none;
-  double value = 0.0;  ///< dt, u or z₀, by kind
-  double second = 0.0;
-};
-
-const bad_input_row bad_input_rows[] = {
-    {"x0 holds an Inf", row_kind::construct},
-    {"P0 not symmetric", row_kind::construct},
-    {"P0 symmetric, indefinite", row_kind::construct},
-    {"P0 holds a NaN", row_kind::construct},
-    {"an option out of range (gate_probability = 1.5)", row_kind::construct},
-    {"a sigma-point scheme whose weights overflow (merwe_scaled α = 1e-200)", row_kind::construct},
-    {"dt = NaN", row_kind::predict, fault::none, not_a_number, 0.0},
-    {"dt = +Inf", row_kind::predict, fault::none, infinity, 0.0},
-    {"dt = 0", row_kind::predict, fault::none, 0.0, 0.0},
-    {"dt < 0", row_kind::predict, fault::none, -0.1, 0.0},
-    {"u = NaN", row_kind::predict, fault::none, 0.1, not_a_number},
-    {"u = −Inf", row_kind::predict, fault::none, 0.1, -infinity},
-    {"f returns NaN", row_kind::predict, fault::f_nan, 0.1, 0.0},
-    {"f overflows P⁻ (F = 1e200 I)", row_kind::predict, fault::f_overflow, 0.1, 0.0},
-    {"f collapses every point, Q = 0 (P⁻ = 0: no factor)", row_kind::predict, fault::collapse, 0.1,
-     0.0},
-    {"Q holds a NaN", row_kind::predict, fault::Q_nan, 0.1, 0.0},
-    {"Q not symmetric", row_kind::predict, fault::Q_asymmetric, 0.1, 0.0},
-    {"Q symmetric, indefinite", row_kind::predict, fault::Q_indefinite, 0.1, 0.0},
-    {"z holds a NaN", row_kind::update, fault::none, not_a_number, 0.0},
-    {"z holds an Inf", row_kind::update, fault::none, infinity, 0.0},
-    {"z = −DBL_MAX (the NIS overflows: +Inf)", row_kind::update, fault::none,
-     -std::numeric_limits<double>::max(), 0.0},
-    {"h returns NaN", row_kind::update, fault::h_nan, 0.0, 0.0},
-    {"R holds a NaN", row_kind::update, fault::R_nan, 0.0, 0.0},
-    {"R not symmetric", row_kind::update, fault::R_asymmetric, 0.0, 0.0},
-    {"R symmetric, indefinite", row_kind::update, fault::R_indefinite, 0.0, 0.0},
-    {"R = 0", row_kind::update, fault::R_zero, 0.0, 0.0},
-    {"R = 1e-30 I next to P ≈ I (a downdate to 1e-30)", row_kind::update, fault::R_near_perfect,
-     0.3, 0.0},
-    {"P0 = diag(1e300, 1), then a fix (R = 0.25)", row_kind::update, fault::none, 0.3, 0.0},
-    {"a 50σ outlier with the gate at 0.999", row_kind::update, fault::none, 50.0, 0.0},
-};
-constexpr int row_count = static_cast<int>(std::size(bad_input_rows));
-
-/// The outcome of one row for one filter: a status name, `invalid_argument`, or `—` (does not
-/// apply). A rejected step is checked to have left the filter bitwise unchanged, and an accepted
-/// one to have the right answer where the row has one.
-template <class Filter>
-std::string run_row(int index, bool downdate_form) {
-  const bad_input_row& row = bad_input_rows[index];
-  CAPTURE(row.label);
-  const kf::vector<2> x0{1.0, 2.0};
-  const kf::matrix<2, 2> P0{{2.0, 0.3}, {0.3, 1.0}};
-  if (row.kind == row_kind::construct) {
-    const auto throws = [](auto&& construct) -> std::string {
-      try {
-        construct();
-      } catch (const std::invalid_argument&) {
-        return "invalid_argument";
-      }
-      return "constructed";
-    };
-    switch (index) {
-      case 0:
-        return throws([&] {
-          make_filter<Filter>(kf::vector<2>{1.0, infinity}, P0, {}, downdate_form);
-        });
-      case 1:
-        return throws([&] {
-          make_filter<Filter>(x0, kf::matrix<2, 2>{{1.0, 0.5}, {0.1, 1.0}}, {}, downdate_form);
-        });
-      case 2:
-        return throws([&] {
-          make_filter<Filter>(x0, kf::matrix<2, 2>{{1.0, 2.0}, {2.0, 1.0}}, {}, downdate_form);
-        });
-      case 3:
-        return throws([&] {
-          make_filter<Filter>(x0, kf::matrix<2, 2>{{1.0, 0.0}, {0.0, not_a_number}}, {},
-                              downdate_form);
-        });
-      case 4:
-        return throws([&] {
-          make_filter<Filter>(x0, P0, kf::filter_options{.gate_probability = 1.5}, downdate_form);
-        });
-      default:
-        if constexpr (requires { typename Filter::scheme_type; })
-          return throws([&] { Filter(faulty_process{}, x0, P0, kf::merwe_scaled{1e-200}); });
-        else
-          return "—";
-    }
-  }
-  const bool gated_row = std::string_view(row.label).starts_with("a 50σ");
-  const bool huge_P0 = std::string_view(row.label).starts_with("P0 = diag(1e300");
-  const bool huge_z = row.value == -std::numeric_limits<double>::max();
-  // With P0 = 0.25 I, S = diag(0.5, 0.29): y/√S₀₀ overflows, the path of the fuzzer's NaN NIS.
-  const kf::matrix<2, 2> P_start = huge_P0  ? kf::matrix<2, 2>{{1e300, 0.0}, {0.0, 1.0}}
-                                   : huge_z ? kf::matrix<2, 2>(0.25 * kf::matrix<2, 2>::Identity())
-                                            : P0;
-  Filter filter = make_filter<Filter>(
-      x0, P_start, kf::filter_options{.gate_probability = gated_row ? 0.999 : 0.0}, downdate_form);
-  const before_step<Filter> before(filter);
-  kf::status status;
-  if (row.kind == row_kind::predict) {
-    filter.model().kind = row.model_fault;
-    status = filter.predict(row.second, row.value).status;
-  } else {
-    const faulty_fix fix{row.model_fault};
-    const kf::vector<2> z{row.value, 2.0};
-    const auto result = filter.update(fix, z);
-    status = result.status;
-    if (result) {
-      CHECK(result.nis >= 0);  // never NaN on an accepted update
-      if (huge_z) {
-        // H = I, P0 = 0.25 I, R₀₀ = 0.25: K₀₀ = 1/2, so x₀ = 1 + (z₀ − 1)/2 in every filter (the
-        // square-root ones whiten the overflowing innovation after scaling it).
-        CHECK(result.nis == infinity);
-        CHECK(near(filter.x()[0], 1 + 0.5 * (row.value - 1), 0, 1e-12));
-        CHECK(near(filter.x()[1], 2.0, 0, 1e-12));
-      }
-      if (huge_P0) {
-        // The fix takes the position variance from 1e300 to R₀₀ = 0.25 (to a relative 1e-300
-        // in exact arithmetic): a filter that accepts it must have got there.
-        CHECK(near(filter.P()(0, 0), 0.25, 0, 1e-12));
-      }
-    }
-  }
-  if (status != kf::status::accepted) CHECK(before.unchanged(filter));
-  return std::string(kf::to_string(status));
-}
-
-/// A model that throws, in each of f, Q, h and R: the exception reaches the caller as thrown, x and
-/// P stay bitwise as they were (the strong guarantee), and the filter then goes on exactly as a
-/// twin that never met the throw.
-template <class Filter>
-void check_throwing_model(bool downdate_form) {
-  const kf::vector<2> x0{1.0, 2.0};
-  const kf::matrix<2, 2> P0{{2.0, 0.3}, {0.3, 1.0}};
-  Filter filter = make_filter<Filter>(x0, P0, {}, downdate_form);
-  Filter twin = make_filter<Filter>(x0, P0, {}, downdate_form);
-  const faulty_fix good_fix{};
-  for (Filter* f : {&filter, &twin}) {  // a few ordinary steps first: x and P not the start's
-    REQUIRE(f->predict(0.5, 0.1));
-    REQUIRE(f->update(good_fix, kf::vector<2>{1.3, 2.1}));
-  }
-  for (const fault kind : {fault::f_throws, fault::Q_throws, fault::h_throws, fault::R_throws}) {
-    CAPTURE(static_cast<int>(kind));
-    const before_step<Filter> before(filter);
-    if (kind == fault::f_throws || kind == fault::Q_throws) {
-      filter.model().kind = kind;
-      CHECK_THROWS_AS(static_cast<void>(filter.predict(0.5, 0.1)), model_error);
-      filter.model().kind = fault::none;
-    } else {
-      const faulty_fix fix{kind};
-      CHECK_THROWS_AS(static_cast<void>(filter.update(fix, kf::vector<2>{1.4, 2.0})), model_error);
-    }
-    CHECK(before.unchanged(filter));
-  }
-  for (Filter* f : {&filter, &twin}) {
-    REQUIRE(f->predict(-0.2, 0.1));
-    REQUIRE(f->update(good_fix, kf::vector<2>{1.5, 1.9}));
-  }
-  CHECK(bitwise_equal(filter.x(), twin.x()));
-  CHECK(bitwise_equal(before_step<Filter>::covariance_storage(filter),
-                      before_step<Filter>::covariance_storage(twin)));
-}
-
-/// The whole table, as Markdown: one row per case, one column per filter.
-std::string render_bad_input_table() {
-  const char* const columns[] = {"`kf::ekf`", "`kf::ukf`", "`kf::sr_ekf`", "`kf::sr_ukf`",
-                                 "`kf::sr_ukf`, downdate form"};
-  std::string table = "| case |";
-  for (const char* c : columns) table += std::string(" ") + c + " |";
-  table += "\n|---|---|---|---|---|---|\n";
-  for (int i = 0; i < row_count; ++i) {
-    const std::string cells[] = {run_row<kf::ekf<faulty_process>>(i, false),
-                                 run_row<kf::ukf<faulty_process>>(i, false),
-                                 run_row<kf::sr_ekf<faulty_process>>(i, false),
-                                 run_row<kf::sr_ukf<faulty_process>>(i, false),
-                                 run_row<kf::sr_ukf<faulty_process>>(i, true)};
-    table += std::string("| ") + bad_input_rows[i].label + " |";
-    for (const std::string& c : cells)
-      table += " " + (c == "accepted" || c == "—" ? c : "`" + c + "`") + " |";
-    table += "\n";
-  }
-  return table;
-}
-
-/// The text of docs/robustness.md between its two table markers.
-std::string documented_bad_input_table() {
-  std::ifstream in(std::string(KF_SOURCE_DIR) + "/docs/robustness.md");
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const std::string begin = "<!-- bad-input-matrix: begin -->\n";
-  const std::string end = "<!-- bad-input-matrix: end -->";
-  const auto b = text.find(begin);
-  const auto e = text.find(end);
-  if (b == std::string::npos || e == std::string::npos || e < b) return "(no table markers)";
-  return text.substr(b + begin.size(), e - b - begin.size());
-}
-
 }  // namespace
 
 TEST_CASE(
     "a model that throws in f, Q, h or R: every filter passes the exception on with x and P "
     "bitwise unchanged, and goes on as if it had not happened") {
-  check_throwing_model<kf::ekf<faulty_process>>(false);
-  check_throwing_model<kf::ukf<faulty_process>>(false);
-  check_throwing_model<kf::sr_ekf<faulty_process>>(false);
-  check_throwing_model<kf::sr_ukf<faulty_process>>(false);
-  check_throwing_model<kf::sr_ukf<faulty_process>>(true);
+  check_throwing_model<kf::ekf<faulty_process<double>>>(false);
+  check_throwing_model<kf::ukf<faulty_process<double>>>(false);
+  check_throwing_model<kf::sr_ekf<faulty_process<double>>>(false);
+  check_throwing_model<kf::sr_ukf<faulty_process<double>>>(false);
+  check_throwing_model<kf::sr_ukf<faulty_process<double>>>(true);
 }
 
 TEST_CASE(
     "the bad-input matrix: every case gets a typed status or std::invalid_argument, leaves the "
     "filter bitwise unchanged, and matches the table of docs/robustness.md") {
-  const std::string table = render_bad_input_table();
-  // Rows whose outcome does not depend on the filter, stated here as well as in the page.
-  for (const auto& row : {std::pair{"dt = NaN", "invalid_time_step"},
-                          {"dt < 0", "invalid_time_step"},
-                          {"u = NaN", "non_finite_input"},
-                          {"z holds a NaN", "non_finite_input"},
-                          {"h returns NaN", "non_finite_model"},
-                          {"Q symmetric, indefinite", "not_positive_definite"},
-                          {"R symmetric, indefinite", "not_positive_definite"}}) {
-    // Named copies: doctest's CAPTURE is a lambda, which cannot capture a structured binding.
-    const std::string label = row.first;
-    const std::string cell = std::string(" `") + row.second + "` |";
-    CAPTURE(label);
-    CHECK(table.find("| " + label + " |" + cell + cell + cell + cell + cell) != std::string::npos);
-  }
-  const std::string documented = documented_bad_input_table();
+  const std::string table = render_bad_input_table<double>();
+  check_filter_independent_rows(table);
+  const std::string documented = documented_bad_input_table<double>();
   if (documented != table) MESSAGE("the table as measured, for docs/robustness.md:\n" << table);
   CHECK(documented == table);
 }

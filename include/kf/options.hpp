@@ -11,6 +11,8 @@
 
 namespace kf {
 
+/// The options every filter's constructor takes (kf::ekf, kf::ukf, kf::sr_ekf, kf::sr_ukf).
+/// Default-constructed, only the conditioning guard is on.
 struct filter_options {
   /// Chi-square gate on the NIS: 0 turns it off; p in (0, 1) rejects a measurement of dimension m
   /// whose NIS exceeds the p-quantile of χ²(m) (status::gated). 0.999 rejects 1 in 1000 good ones.
@@ -27,10 +29,11 @@ struct filter_options {
   /// filter is the right tool. kf::sr_ukf rejects an update whose innovation factor resolves less
   /// than this fraction of the predicted measurements (sigma points cannot see information below
   /// the rounding of h), and one that takes a state's σ below this fraction of its prior spread
-  /// (S⁺ is resolved to about ε of it). kf::sr_ekf needs no guard. 0 turns it off; unset, it is the
-  /// default of the filter's scalar for kf::ekf and kf::ukf
-  /// (kf::default_min_innovation_rcond<Scalar>) and kf::default_min_factor_resolution for
-  /// kf::sr_ukf.
+  /// (S⁺ is resolved to about ε of it); kf::ukf also rejects an update that takes a state's
+  /// variance below this fraction of its prior variance (P⁺ = P⁻ − K S Kᵀ is resolved to about
+  /// ε P⁻). kf::sr_ekf needs no guard. 0 turns it off; unset, it is the default of the filter's
+  /// scalar for kf::ekf and kf::ukf (kf::default_min_innovation_rcond<Scalar>), and
+  /// kf::default_min_factor_resolution for kf::sr_ukf.
   std::optional<double> min_innovation_rcond{};
 };
 
@@ -42,6 +45,7 @@ struct filter_options {
 /// precision, so the guard could not fire in float.)
 template <class Scalar>
 inline constexpr double default_min_innovation_rcond = 1e-10;
+/// float's default (see above).
 template <>
 inline constexpr double default_min_innovation_rcond<float> = 1e-5;
 
@@ -49,7 +53,10 @@ inline constexpr double default_min_innovation_rcond<float> = 1e-5;
 /// predicted measurement, and of each posterior σ to the spread of that state's prior sigma
 /// deviations. It is not a reciprocal condition number of S (it is about the factor,
 /// S's square root, against h's rounding) and it can fall far below ε, so one default serves
-/// every scalar: on Dyer–McReynolds it passes δ = 10⁻⁹ and refuses 10⁻¹⁰ (sr_ukf.hpp).
+/// every scalar: on Dyer–McReynolds it passes δ = 10⁻⁹ and refuses 10⁻¹⁰ (sr_ukf.hpp). In float
+/// it lets R = 1e-30 I next to P ≈ I through with a posterior variance of 4e-15 (float's own
+/// resolution of a state near 1), as it must a state measured twice at r = 1e-14, which the joint
+/// form gets right to 1e-7 of its σ at the same ratio (docs/robustness.md, "In float").
 inline constexpr double default_min_factor_resolution = 1e-10;
 
 namespace detail {

@@ -20,10 +20,11 @@ namespace kf {
 template <class Process, sigma_point_scheme Scheme>
 class ukf;
 
+/// kf::ukf's traits: its process model, its sigma-point scheme, P stored with its factor L.
 template <class Process, class Scheme>
 struct filter_traits<ukf<Process, Scheme>>
     : detail::traits_of<Process, Scheme, covariance_storage::covariance_and_factor> {
-  static constexpr const char* name = "kf::ukf";
+  static constexpr const char* name = "kf::ukf";  ///< the filter's name in messages
 };
 
 /// The unscented Kalman filter over a process model (Julier & Uhlmann 1997; Wan & van der Merwe
@@ -38,6 +39,9 @@ struct filter_traits<ukf<Process, Scheme>>
 /// The Cholesky factor L of P (the sigma points' square root) is computed once, when P is
 /// formed, and kept with it (covariance_storage::covariance_and_factor): the factorisation is
 /// then also the definitive positive-definiteness check of every new P, at no extra cost.
+///
+/// predict, update, x(), P(), scheme(), reset and the other members every filter shares are its
+/// base's, kf::detail::filter_shell (not in this reference): the main page lists them.
 // Scheme is constrained on the class itself (not only by the static_assert below) so that the
 // deduction guide implied by the (model, x0, P0, scheme) constructor is discarded, without
 // instantiating the class, when the fourth argument is a kf::filter_options.
@@ -49,9 +53,11 @@ class ukf : public detail::filter_shell<ukf<Process, Scheme>> {
   using shell::N;
   using typename shell::state, typename shell::tangent, typename shell::covariance,
       typename shell::scalar;
+  /// \cond
   friend shell;  // it calls the mathematics below
-  using scheme_type = Scheme;
-  static constexpr int points = Scheme::template count<N>;
+  /// \endcond
+  using scheme_type = Scheme;                               ///< the sigma-point scheme
+  static constexpr int points = Scheme::template count<N>;  ///< the number of sigma points
 
   /// Starts from x0 and P0 with the default scheme. Throws std::invalid_argument if x0 is not
   /// finite, P0 is not symmetric positive definite, or an option is out of range.
@@ -96,11 +102,28 @@ class ukf : public detail::filter_shell<ukf<Process, Scheme>> {
     const matrix<N, M, scalar> K = S.solve(Pxz.transpose()).transpose();
     P = this->P() - K * result.innovation_covariance * K.transpose();
     detail::symmetrize(P);
+    // P⁺ = P⁻ − K S Kᵀ is a difference resolved to about ε P⁻ᵢᵢ: a variance it takes below
+    // min_innovation_rcond of its prior is rounding (ε/ratio of it is error), and is refused as
+    // ill_conditioned. In float, P0 = diag(1e30, 1) and a fix of R₀₀ = 0.25 gave P⁺₀₀ = 8e22.
+    // A variance the difference took to zero or below is left to the commit, which refuses it
+    // as not_positive_definite.
+    if (const double min_ratio = detail::min_innovation_rcond<scalar>(this->options_);
+        min_ratio > 0) {
+      const auto prior = this->P();
+      for (int i = 0; i < N; ++i)
+        if (P(i, i) > scalar(0) &&
+            !(static_cast<double>(P(i, i)) >= min_ratio * static_cast<double>(prior(i, i))))
+          return status::ill_conditioned;
+    }
     dx = K * result.innovation;
     return status::accepted;
   }
 };
 
+///@{
+
+/// Deduces the process model's type, and the scheme's when one is given:
+/// `kf::ukf filter{model, x0, P0, kf::julier{}};`.
 template <class Process, class State, class Covariance>
 ukf(Process, State, Covariance) -> ukf<Process>;
 template <class Process, class State, class Covariance>
@@ -109,5 +132,6 @@ template <class Process, class State, class Covariance, sigma_point_scheme Schem
 ukf(Process, State, Covariance, Scheme) -> ukf<Process, Scheme>;
 template <class Process, class State, class Covariance, sigma_point_scheme Scheme>
 ukf(Process, State, Covariance, Scheme, filter_options) -> ukf<Process, Scheme>;
+///@}
 
 }  // namespace kf
