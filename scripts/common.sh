@@ -9,9 +9,10 @@ kf_die() {
 
 # Packages every kf build needs; later capabilities add theirs here, so both commands stay whole.
 # libclang-rt-dev: clang's runtime libraries, libFuzzer among them (scripts/fuzz); clang itself
-# only recommends it.
+# only recommends it. doxygen: the API reference and its test (docs/api.md).
 KF_PACKAGES=(cmake ninja-build g++ clang pkg-config libeigen3-dev doctest-dev libbenchmark-dev
-  libcli11-dev nlohmann-json3-dev libboost-dev python3-matplotlib clang-format libclang-rt-dev)
+  libcli11-dev nlohmann-json3-dev libboost-dev python3-matplotlib clang-format libclang-rt-dev
+  doxygen)
 
 kf_ensure_packages() {
   [ "$(uname -s)" = Linux ] || kf_die "kf's scripts support Debian 12 (bookworm); this is $(uname -s)."

@@ -15,8 +15,8 @@ namespace kf {
 /// f(x) and its Jacobian ∂f/∂x (M × N) at one point.
 template <int M, int N, class Scalar>
 struct jacobian_result {
-  vector<M, Scalar> value;
-  matrix<M, N, Scalar> J;
+  vector<M, Scalar> value;  ///< f(x)
+  matrix<M, N, Scalar> J;   ///< ∂f/∂x at x
 };
 
 namespace detail {
@@ -86,8 +86,8 @@ auto jacobian(const Fn& fn, const vector<N, Scalar>& x) {
 /// f(x) and f'(x) of a scalar function written as a template over its scalar.
 template <class Scalar>
 struct derivative_result {
-  Scalar value;
-  Scalar derivative;
+  Scalar value;       ///< f(x)
+  Scalar derivative;  ///< f'(x)
 };
 
 /// The value and derivative of a scalar function `fn` at x (fn called once with a dual<Scalar, 1>).
@@ -105,10 +105,12 @@ requires std::is_floating_point_v<Scalar> derivative_result<Scalar> derivative(c
 /// The value and gradient of a scalar function of a vector (fn called once with duals).
 template <int N, class Scalar>
 struct gradient_result {
-  Scalar value;
-  vector<N, Scalar> gradient;
+  Scalar value;                ///< f(x)
+  vector<N, Scalar> gradient;  ///< ∇f(x), the N partial derivatives
 };
 
+/// The value and gradient of a scalar function `fn` at x: fn is called once, with a
+/// `const kf::vector<N, kf::dual<Scalar, N>>&`, and must return one `kf::dual<Scalar, N>`.
 template <class Fn, int N, class Scalar>
 gradient_result<N, Scalar> gradient(const Fn& fn, const vector<N, Scalar>& x) {
   using D = dual<Scalar, N>;

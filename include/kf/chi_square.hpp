@@ -134,8 +134,8 @@ inline double chi_square_cdf(double x, double dof) {
 }
 
 /// The x with P(X ≤ x) = p for X ~ χ²(dof), to about 1e-13 relative (checked against mpmath for
-/// p from 1e-12 to 1 − 1e-12 and dof from 0.5 to 1e6): e.g. the NIS gate for a
-/// measurement of dimension m at 99 % is chi_square_quantile(0.99, m).
+/// p from 1e-12 to 1 − 1e-12 and dof from 0.5 to 1e6). The NIS gate for a measurement of
+/// dimension m at 99 %, for instance, is chi_square_quantile(0.99, m).
 /// Throws std::invalid_argument unless 0 < p < 1 and 0 < dof < ∞.
 ///
 /// Starts from the Wilson–Hilferty approximation (χ²/dof)^(1/3) ≈ N(1 − 2/(9 dof), 2/(9 dof)), then

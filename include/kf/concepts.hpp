@@ -63,12 +63,16 @@ concept declares_tangent = requires {
 }
 &&fixed_vector<typename M::tangent>;
 
+/// The state type a model declares, `M::state`.
 template <class M>
 using state_of = typename M::state;
+/// The measurement type a measurement model declares, `M::measurement`.
 template <class M>
 using measurement_of = typename M::measurement;
+/// The number of components of a model's state.
 template <class M>
 inline constexpr int state_dim = dim<typename M::state>;
+/// The number of components of a measurement model's measurement.
 template <class M>
 inline constexpr int measurement_dim = dim<typename M::measurement>;
 

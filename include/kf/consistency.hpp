@@ -108,8 +108,9 @@ typename DY::Scalar nis(const Eigen::MatrixBase<DY>& innovation, const Eigen::Ma
 
 /// A two-sided acceptance interval [lower, upper].
 struct acceptance_interval {
-  double lower = 0.0;
-  double upper = 0.0;
+  double lower = 0.0;  ///< the interval's lower bound
+  double upper = 0.0;  ///< the interval's upper bound
+  /// True when lower ≤ value ≤ upper (false for a NaN value).
   constexpr bool contains(double value) const noexcept { return value >= lower && value <= upper; }
 };
 

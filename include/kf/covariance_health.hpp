@@ -159,12 +159,13 @@ constexpr bool counts_for_recovery(status s) {
 template <class Filter>
 class guarded_filter {
  public:
-  using filter_type = Filter;
-  using state = typename Filter::state;
-  using scalar = typename Filter::scalar;
-  static constexpr int N = Filter::N;
-  using covariance = typename Filter::covariance;
-  using policy_type = covariance_health<N, scalar>;
+  using filter_type = Filter;                        ///< the filter it wraps
+  using state = typename Filter::state;              ///< the filter's state type
+  using scalar = typename Filter::scalar;            ///< the filter's scalar type
+  static constexpr int N = Filter::N;                ///< the dimension of the filter's error space
+  using covariance = typename Filter::covariance;    ///< N × N, the type of P
+  using policy_type = covariance_health<N, scalar>;  ///< the policy it applies
+  /// True when the filter is a square-root one (kf::sr_ekf, kf::sr_ukf): sqrt_P() exists.
   static constexpr bool square_root = filter_traits<Filter>::square_root;
 
   /// Wraps a filter. Throws std::invalid_argument, naming the field, for a policy out of range.
@@ -198,11 +199,17 @@ class guarded_filter {
     return r;
   }
 
+  /// The filter's state estimate.
   const state& x() const { return filter_.x(); }
+  /// The filter's covariance P.
   decltype(auto) P() const { return filter_.P(); }
+  /// The square-root filter's lower-triangular factor S, P = S Sᵀ.
   const covariance& sqrt_P() const requires square_root { return filter_.sqrt_P(); }
+  /// The wrapped filter, read-only (its steps go through predict and update above).
   const Filter& filter() const { return filter_; }
+  /// The policy, as validated at construction.
   const policy_type& policy() const { return policy_; }
+  /// What the policy has done so far: clamps, divergences, recoveries.
   const health_report& health() const { return report_; }
 
  private:
@@ -333,6 +340,7 @@ class guarded_filter {
   double bound_ = 0.0;
 };
 
+/// Deduces the filter type: `kf::guarded_filter guarded{filter, policy};`.
 template <class Filter, class Policy>
 guarded_filter(Filter, Policy) -> guarded_filter<Filter>;
 

@@ -35,8 +35,8 @@ struct continuous_model_shape {
 /// The discrete model x_{k+1} = Φ x_k + w_k, w_k ~ N(0, Qd).
 template <int N, class Scalar = double>
 struct discrete_model {
-  matrix<N, N, Scalar> Phi;
-  matrix<N, N, Scalar> Qd;
+  matrix<N, N, Scalar> Phi;  ///< Φ, the state transition over dt
+  matrix<N, N, Scalar> Qd;   ///< Qd, the covariance of the discrete process noise w_k
 };
 
 /// First order in dt (returns a kf::discrete_model<N, Scalar>): Φ = I + A dt, Qd = G Qc Gᵀ dt.
@@ -54,9 +54,9 @@ auto discretize_first_order(const Eigen::MatrixBase<DA>& A, const Eigen::MatrixB
   return d;
 }
 
-/// Exact for constant A, G, Qc over the step (returns a kf::discrete_model<N, Scalar>) (C. F. Van
-/// Loan, "Computing integrals involving the matrix exponential", IEEE Trans. Automatic Control
-/// 23(3), 1978):
+/// Exact for constant A, G, Qc over the step (returns a kf::discrete_model<N, Scalar>). The method
+/// is C. F. Van Loan's ("Computing integrals involving the matrix exponential", IEEE Trans.
+/// Automatic Control 23(3), 1978):
 ///
 ///     C = exp([[−A, G Qc Gᵀ], [0, Aᵀ]] dt) = [[·, C₁₂], [0, C₂₂]],
 ///     Φ = C₂₂ᵀ = e^{A dt},   Qd = Φ C₁₂ = ∫₀^dt e^{A s} G Qc Gᵀ e^{Aᵀ s} ds.

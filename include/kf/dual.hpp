@@ -35,10 +35,11 @@ concept dual_operand = std::is_arithmetic_v<A>;
 /// the value for both derivatives).
 template <class T>
 struct sin_cos_pair {
-  T sin;
-  T cos;
+  T sin;  ///< the angle's sine
+  T cos;  ///< the angle's cosine
 };
 
+/// sin and cos of a float, double or long double angle, each computed once.
 template <class T>
 requires std::is_floating_point_v<T> sin_cos_pair<T> sin_cos(T a) {
   return {std::sin(a), std::cos(a)};
@@ -58,9 +59,9 @@ class dual {
   static_assert(N > 0, "kf::dual<Scalar, N>: N (the number of derivatives) must be fixed and > 0");
 
  public:
-  using scalar_type = Scalar;
-  using gradient_type = Eigen::Matrix<Scalar, N, 1>;
-  static constexpr int size = N;
+  using scalar_type = Scalar;                         ///< float, double or long double
+  using gradient_type = Eigen::Matrix<Scalar, N, 1>;  ///< the N derivatives
+  static constexpr int size = N;                      ///< N, the number of derivatives
 
   /// Zero with zero gradient. Unlike a double, a default dual is initialised: a garbage gradient
   /// would corrupt a Jacobian silently.
@@ -80,10 +81,19 @@ class dual {
                   "kf::dual<Scalar, N>(value, gradient): the gradient must be an N×1 vector");
   }
 
+  ///@{
+
+  /// v, the value: read, or written to seed an input.
   const Scalar& value() const noexcept { return value_; }
   Scalar& value() noexcept { return value_; }
+  ///@}
+
+  ///@{
+
+  /// g, the N derivatives: read, or written to seed an input (gᵢ = eᵢ for x's component i).
   const gradient_type& gradient() const noexcept { return gradient_; }
   gradient_type& gradient() noexcept { return gradient_; }
+  ///@}
 
   // -------------------------------------------------------------------------------------------
   // The chain rule, the only two ways a gradient is formed: a function of one dual a has
@@ -110,8 +120,11 @@ class dual {
   }
 
   // -------------------------------------------------------------------------------------------
-  // Compound assignment, through the binary forms (so `x *= x` is alias-safe).
+  /// \name Compound assignment
+  ///@{
 
+  /// `x ∘= o` is `x = x ∘ o`, for o a dual or a plain number, through the binary forms (so
+  /// `x *= x` is alias-safe).
   KF_DUAL_INLINE dual& operator+=(const dual& o) { return *this = *this + o; }
   KF_DUAL_INLINE dual& operator-=(const dual& o) { return *this = *this - o; }
   KF_DUAL_INLINE dual& operator*=(const dual& o) { return *this = *this * o; }
@@ -134,11 +147,16 @@ class dual {
   KF_DUAL_INLINE dual& operator/=(A s) {
     return *this = *this / s;
   }
+  ///@}
 
   // -------------------------------------------------------------------------------------------
-  // Arithmetic. Hidden friends: found only by ADL on a dual argument, so they never compete with
-  // (or hide) the scalar overloads in unqualified calls on plain numbers inside namespace kf.
+  /// \name Arithmetic
+  /// Hidden friends: found only by ADL on a dual argument, so they never compete with
+  /// (or hide) the scalar overloads in unqualified calls on plain numbers inside namespace kf.
+  ///@{
 
+  /// The operation on the values, its gradient by the chain rule; a plain-number operand is a
+  /// constant (zero gradient), converted to Scalar first.
   KF_DUAL_INLINE friend dual operator+(const dual& a) { return a; }
   KF_DUAL_INLINE friend dual operator-(const dual& a) { return chain(-a.value_, Scalar(-1), a); }
 
@@ -207,11 +225,15 @@ class dual {
     const Scalar q = static_cast<Scalar>(s) * inv;
     return chain(q, -q * inv, b);
   }
+  ///@}
 
   // -------------------------------------------------------------------------------------------
-  // Comparisons on the value. C++20 rewrites !=, <, <=, >, >= and the reversed (scalar, dual)
-  // forms from these; partial_ordering because a NaN value compares unordered.
+  /// \name Comparisons
+  /// On the value. C++20 rewrites !=, <, <=, >, >= and the reversed (scalar, dual) forms from
+  /// these; partial_ordering because a NaN value compares unordered.
+  ///@{
 
+  /// Compares the values; the gradients play no part.
   friend bool operator==(const dual& a, const dual& b) { return a.value_ == b.value_; }
   friend std::partial_ordering operator<=>(const dual& a, const dual& b) {
     return a.value_ <=> b.value_;
@@ -224,11 +246,15 @@ class dual {
   friend std::partial_ordering operator<=>(const dual& a, A s) {
     return a.value_ <=> static_cast<Scalar>(s);
   }
+  ///@}
 
   // -------------------------------------------------------------------------------------------
-  // Math functions, found by ADL (`using std::sin; sin(x)` works for T = double and T = dual).
-  // Each is chain(f(v), f'(v), x).
+  /// \name Math functions
+  /// Found by ADL (`using std::sin; sin(x)` works for T = double and T = dual). Each is
+  /// chain(f(v), f'(v), x).
+  ///@{
 
+  /// f(x): the function of the value, with gradient f'(v)·x'.
   KF_DUAL_INLINE friend dual sin(const dual& x) {
     using std::cos, std::sin;
     return chain(sin(x.value_), cos(x.value_), x);
@@ -237,6 +263,7 @@ class dual {
     using std::cos, std::sin;
     return chain(cos(x.value_), -sin(x.value_), x);
   }
+  /// sin(x) and cos(x) from one sine and one cosine of the value.
   KF_DUAL_INLINE friend sin_cos_pair<dual> sin_cos(const dual& x) {
     using std::cos, std::sin;
     const Scalar s = sin(x.value_), c = cos(x.value_);
@@ -314,6 +341,7 @@ class dual {
                                                : Scalar(0);
     return chain(abs(x.value_), sign, x);
   }
+  /// abs(x), under its C name.
   KF_DUAL_INLINE friend dual fabs(const dual& x) { return abs(x); }
 
   /// xᵖ for a constant p: p xᵖ⁻¹ x'. p·pow(v, p − 1) rather than p·xᵖ/v keeps x = 0 finite for
@@ -349,12 +377,14 @@ class dual {
     const Scalar inv = Scalar(1) / (x.value_ * x.value_ + y.value_ * y.value_);
     return chain(atan2(y.value_, x.value_), x.value_ * inv, y, -y.value_ * inv, x);
   }
+  /// atan2(y, x) for a constant x.
   template <detail::dual_operand A>
   KF_DUAL_INLINE friend dual atan2(const dual& y, A x_) {
     using std::atan2;
     const Scalar x = static_cast<Scalar>(x_);
     return chain(atan2(y.value_, x), x / (x * x + y.value_ * y.value_), y);
   }
+  /// atan2(y, x) for a constant y.
   template <detail::dual_operand A>
   KF_DUAL_INLINE friend dual atan2(A y_, const dual& x) {
     using std::atan2;
@@ -370,6 +400,7 @@ class dual {
     if (r == Scalar(0)) return dual(r);
     return chain(r, x.value_ / r, x, y.value_ / r, y);
   }
+  /// hypot(x, y) for a constant y.
   template <detail::dual_operand A>
   KF_DUAL_INLINE friend dual hypot(const dual& x, A y_) {
     using std::hypot;
@@ -378,24 +409,29 @@ class dual {
     if (r == Scalar(0)) return dual(r);
     return chain(r, x.value_ / r, x);
   }
+  /// hypot(x, y) for a constant x.
   template <detail::dual_operand A>
   KF_DUAL_INLINE friend dual hypot(A x, const dual& y) {
     return hypot(y, x);
   }
+  ///@}
 
   // -------------------------------------------------------------------------------------------
   // Classification of the whole number: a Jacobian with a NaN entry is as unusable as a NaN
   // value, so these look at the value and every gradient component (isfinite = !isnan && !isinf).
 
+  /// True when the value or a derivative is NaN.
   friend bool isnan(const dual& x) {
     using std::isnan;
     return isnan(x.value_) || x.gradient_.hasNaN();
   }
+  /// True when the value or a derivative is ±∞.
   friend bool isinf(const dual& x) {
     using std::isinf;
     return isinf(x.value_) ||
            (x.gradient_.array().abs() == std::numeric_limits<Scalar>::infinity()).any();
   }
+  /// True when the value and every derivative are finite.
   friend bool isfinite(const dual& x) {
     using std::isfinite;
     return isfinite(x.value_) && x.gradient_.allFinite();
@@ -450,10 +486,12 @@ namespace Eigen {
 /// keep their derivatives), Literal the underlying scalar (so `2.0 * m` stays a scalar product).
 template <class S, int N>
 struct NumTraits<kf::dual<S, N>> : GenericNumTraits<kf::dual<S, N>> {
-  using Real = kf::dual<S, N>;
-  using NonInteger = kf::dual<S, N>;
-  using Nested = kf::dual<S, N>;
-  using Literal = typename NumTraits<S>::Literal;
+  using Real = kf::dual<S, N>;                     ///< the dual itself (see above)
+  using NonInteger = kf::dual<S, N>;               ///< the dual itself: it is not an integer
+  using Nested = kf::dual<S, N>;                   ///< expressions hold a dual by value
+  using Literal = typename NumTraits<S>::Literal;  ///< S's (see above)
+  /// What Eigen asks of a scalar type: a dual is real and signed, needs initialising, and costs
+  /// N + 1 scalars' work per operation (a product 2N + 1 multiplies and N adds).
   enum {
     IsComplex = 0,
     IsInteger = 0,
@@ -465,25 +503,35 @@ struct NumTraits<kf::dual<S, N>> : GenericNumTraits<kf::dual<S, N>> {
     AddCost = (N + 1) * NumTraits<S>::AddCost,
     MulCost = (2 * N + 1) * NumTraits<S>::MulCost + N * NumTraits<S>::AddCost,
   };
+  ///@{
+
+  /// S's limit as a constant dual (zero gradient).
   static inline Real epsilon() { return Real(NumTraits<S>::epsilon()); }
   static inline Real dummy_precision() { return Real(NumTraits<S>::dummy_precision()); }
   static inline Real highest() { return Real(NumTraits<S>::highest()); }
   static inline Real lowest() { return Real(NumTraits<S>::lowest()); }
   static inline Real infinity() { return Real(NumTraits<S>::infinity()); }
   static inline Real quiet_NaN() { return Real(NumTraits<S>::quiet_NaN()); }
+  ///@}
+
+  ///@{
+
+  /// S's precision: a dual is as precise as its scalar.
   static inline int digits10() { return NumTraits<S>::digits10(); }
   static inline int digits() { return NumTraits<S>::digits(); }
   static inline int max_digits10() { return NumTraits<S>::max_digits10(); }
+  ///@}
 };
 
 /// dual ∘ S and S ∘ dual are duals: a plain matrix times a dual vector is a dual vector.
 template <class S, int N, class BinaryOp>
 struct ScalarBinaryOpTraits<kf::dual<S, N>, S, BinaryOp> {
-  using ReturnType = kf::dual<S, N>;
+  using ReturnType = kf::dual<S, N>;  ///< the dual
 };
+/// S ∘ dual is a dual (the mirror of the above).
 template <class S, int N, class BinaryOp>
 struct ScalarBinaryOpTraits<S, kf::dual<S, N>, BinaryOp> {
-  using ReturnType = kf::dual<S, N>;
+  using ReturnType = kf::dual<S, N>;  ///< the dual
 };
 
 namespace internal {
@@ -513,11 +561,12 @@ requires(
   static constexpr int eigen_choice = product_type_selector<rows, cols, depth>::ret;
 
  public:
+  /// CoeffBasedProductMode where Eigen would choose GEMM or GEMV, Eigen's choice otherwise.
   static constexpr int value =
       (eigen_choice == int{GemmProduct} || eigen_choice == int{GemvProduct})
           ? int{CoeffBasedProductMode}
           : eigen_choice;
-  static constexpr int ret = value;
+  static constexpr int ret = value;  ///< the same: Eigen reads both names
 };
 
 }  // namespace internal

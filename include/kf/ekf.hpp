@@ -18,10 +18,11 @@ namespace kf {
 template <class Process>
 class ekf;
 
+/// kf::ekf's traits: its process model, no sigma-point scheme, P stored as itself.
 template <class Process>
 struct filter_traits<ekf<Process>>
     : detail::traits_of<Process, void, covariance_storage::covariance> {
-  static constexpr const char* name = "kf::ekf";
+  static constexpr const char* name = "kf::ekf";  ///< the filter's name in messages
 };
 
 /// The extended Kalman filter over a process model (see docs/writing-a-model.md).
@@ -30,6 +31,9 @@ struct filter_traits<ekf<Process>>
 /// update:  y = z ⊖ h(x⁻), S = H P⁻ Hᵀ + R, K = P⁻ Hᵀ S⁻¹, x = x⁻ ⊞ K y,
 ///          P = (I − K H) P⁻ (I − K H)ᵀ + K R Kᵀ (Joseph form: symmetric and positive
 ///          semi-definite for any K, which the short form P = (I − K H) P⁻ is not).
+///
+/// predict, update, x(), P(), reset and the other members every filter shares are its base's,
+/// kf::detail::filter_shell (not in this reference): the main page lists them.
 template <class Process>
 class ekf : public detail::filter_shell<ekf<Process>> {
   using shell = detail::filter_shell<ekf<Process>>;
@@ -38,7 +42,9 @@ class ekf : public detail::filter_shell<ekf<Process>> {
   using shell::N;
   using typename shell::state, typename shell::tangent, typename shell::covariance,
       typename shell::scalar;
+  /// \cond
   friend shell;  // it calls the mathematics below
+  /// \endcond
 
   /// Starts from x0 and P0. Throws std::invalid_argument if x0 is not finite, P0 is not
   /// symmetric positive definite, or an option is out of range.
@@ -98,9 +104,13 @@ class ekf : public detail::filter_shell<ekf<Process>> {
   }
 };
 
+///@{
+
+/// Deduces the process model's type: `kf::ekf filter{model, x0, P0};`.
 template <class Process, class State, class Covariance>
 ekf(Process, State, Covariance) -> ekf<Process>;
 template <class Process, class State, class Covariance>
 ekf(Process, State, Covariance, filter_options) -> ekf<Process>;
+///@}
 
 }  // namespace kf

@@ -57,8 +57,8 @@ concept budget_measurement_of = declares_state<P> && tangent_dim<P>
 /// A named covariance: one part of P0 or one block of process noise.
 template <int N, class Scalar = double>
 struct named_covariance {
-  std::string name;
-  matrix<N, N, Scalar> covariance;
+  std::string name;                 ///< the source's name in the budget
+  matrix<N, N, Scalar> covariance;  ///< its covariance, N × N
 };
 
 /// The process-noise block G Qⱼ Gᵀ of a noise wⱼ ~ N(0, Qⱼ) of W components entering through G.
@@ -79,9 +79,10 @@ enum class budget_source_kind {
 /// The budget of outputs y = C x: one row per source with its share C Pₛ Cᵀ of y's covariance.
 template <int Y, class Scalar = double>
 struct budget_table {
+  /// One source's share of the outputs' covariance.
   struct row {
-    std::string source;
-    budget_source_kind kind;
+    std::string source;               ///< the source's name
+    budget_source_kind kind;          ///< what the source is
     matrix<Y, Y, Scalar> covariance;  ///< C Pₛ Cᵀ
   };
   std::vector<row> rows;       ///< in the order the sources appeared (P0's parts first)
@@ -107,16 +108,16 @@ struct budget_table {
 template <int N, class Scalar = double>
 class error_budget {
  public:
-  using covariance = matrix<N, N, Scalar>;
+  using covariance = matrix<N, N, Scalar>;  ///< N × N, the type of P and of every share
   /// The error vector the budget's covariances are over: the state of a vector-space model, the
   /// tangent (N = K) of a model on a manifold.
   using state = vector<N, Scalar>;
 
   /// One source and its share of the covariance so far.
   struct source {
-    std::string name;
-    budget_source_kind kind;
-    covariance P;
+    std::string name;         ///< a part of P0's, a noise block's or a sensor's name
+    budget_source_kind kind;  ///< what the source is
+    covariance P;             ///< its share Pₛ of P
   };
 
   /// Starts from P0 as one source named `name`. Throws std::invalid_argument unless P0 is finite

@@ -33,3 +33,7 @@
 #include "kf/types.hpp"
 #include "kf/ukf.hpp"
 #include "kf/version.hpp"
+
+/// \namespace kf
+/// Everything public in kf: the four filters, the concepts their models satisfy, the smoothers and
+/// the analysis tools. Its nested namespace kf::detail is the implementation, not part of the API.

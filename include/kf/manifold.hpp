@@ -53,12 +53,14 @@ T wrap_angle(const T& a) {
 /// N components of a vector space: ⊞ is +, ⊟ is −.
 template <int N>
 struct euclidean {
-  static constexpr int storage = N;
-  static constexpr int dimension = N;
+  static constexpr int storage = N;    ///< the numbers it is stored in
+  static constexpr int dimension = N;  ///< its degrees of freedom (its share of the tangent)
+  /// x ⊞ d = x + d.
   template <class X, class D>
   static auto plus(const X& x, const D& d) {
     return (x + d).eval();
   }
+  /// a ⊟ b = a − b.
   template <class A, class B>
   static auto minus(const A& a, const B& b) {
     return (a - b).eval();
@@ -68,13 +70,15 @@ struct euclidean {
 /// One angle in radians that wraps: x ⊞ δ = wrap(x + δ), a ⊟ b = wrap(a − b), so that 179° ⊟
 /// −179° is −2°, not 358°.
 struct angle {
-  static constexpr int storage = 1;
-  static constexpr int dimension = 1;
+  static constexpr int storage = 1;    ///< the numbers it is stored in: the angle
+  static constexpr int dimension = 1;  ///< its degrees of freedom
+  /// x ⊞ δ = wrap(x + δ).
   template <class X, class D>
   static auto plus(const X& x, const D& d) {
     using T = typename X::Scalar;
     return vector<1, T>{wrap_angle(T(x[0] + d[0]))};
   }
+  /// a ⊟ b = wrap(a − b), in [−π, π).
   template <class A, class B>
   static auto minus(const A& a, const B& b) {
     using T = typename A::Scalar;
@@ -85,13 +89,15 @@ struct angle {
 /// An attitude as a unit quaternion (w, x, y, z), body to world, with its error a rotation
 /// vector in the body frame: q ⊞ δ = q ⊗ exp(δ), a ⊟ b = log(b* ⊗ a) (kf/so3.hpp).
 struct unit_quaternion {
-  static constexpr int storage = 4;
-  static constexpr int dimension = 3;
+  static constexpr int storage = 4;    ///< the numbers it is stored in: w, x, y, z
+  static constexpr int dimension = 3;  ///< its degrees of freedom: a rotation vector's
+  /// q ⊞ δ = q ⊗ exp(δ).
   template <class X, class D>
   static auto plus(const X& x, const D& d) {
     using T = typename X::Scalar;
     return so3::boxplus(vector<4, T>(x), vector<3, T>(d));
   }
+  /// a ⊟ b = log(b* ⊗ a).
   template <class A, class B>
   static auto minus(const A& a, const B& b) {
     using T = typename A::Scalar;
@@ -120,10 +126,10 @@ constexpr void for_each_piece(Fn&& fn) {
 /// vector; kf::manifold<kf::unit_quaternion, kf::euclidean<3>> an attitude and a gyro bias.
 template <class... Pieces>
 struct manifold {
-  static constexpr int storage_size = (Pieces::storage + ...);
-  static constexpr int tangent_size = (Pieces::dimension + ...);
-  using state = vector<storage_size>;
-  using tangent = vector<tangent_size>;
+  static constexpr int storage_size = (Pieces::storage + ...);    ///< the pieces' numbers
+  static constexpr int tangent_size = (Pieces::dimension + ...);  ///< their degrees of freedom
+  using state = vector<storage_size>;                             ///< the model's state
+  using tangent = vector<tangent_size>;                           ///< the model's error space
 
   /// x ⊞ δ, piece by piece.
   template <class T>
@@ -162,8 +168,8 @@ struct measurement_space {
                 "kf::measurement_space: a measurement's pieces are vectors and angles (a piece "
                 "stored in more numbers than its dimension, such as kf::unit_quaternion, has no "
                 "residual in the measurement's own space)");
-  static constexpr int size = (Pieces::storage + ...);
-  using measurement = vector<size>;
+  static constexpr int size = (Pieces::storage + ...);  ///< the pieces' numbers
+  using measurement = vector<size>;                     ///< the model's measurement
 
   /// z ⊖ ẑ, piece by piece.
   static measurement residual(const measurement& z, const measurement& zhat) {

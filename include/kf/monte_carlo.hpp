@@ -50,6 +50,7 @@ class monte_carlo {
   explicit monte_carlo(unsigned threads = 0)
       : threads_(threads != 0 ? threads : std::max(1u, std::thread::hardware_concurrency())) {}
 
+  /// The number of workers, at least 1.
   unsigned threads() const noexcept { return threads_; }
 
   /// Runs run_one(i, rng) for i = 0 … count − 1, each with rng = random_generator(run_seed(seed,

@@ -153,17 +153,25 @@ struct with_numeric_jacobians : detail::forwarded_state<Model>,
   static constexpr int n = dim<x_type>;
 
  public:
-  Model model;
+  Model model;  ///< the wrapped model
 
+  /// Wraps a default-constructed Model.
   with_numeric_jacobians() requires std::default_initializable<Model>
   = default;
+  ///@{
+
+  /// Wraps a copy of m, or m itself moved.
   explicit with_numeric_jacobians(const Model& m) : model(m) {}
   explicit with_numeric_jacobians(Model&& m) : model(std::move(m)) {}
+  ///@}
 
   // -------------------------------------------------------------------------------------------
-  // Forwarded members: perfect forwarding keeps the model's own overload set (a template f still
-  // accepts duals), and each exists only when the call is valid on the model.
+  /// \name Forwarded members
+  /// Perfect forwarding keeps the model's own overload set (a template f still accepts duals),
+  /// and each exists only when the call is valid on the model.
+  ///@{
 
+  /// The model's member of that name, called with the same arguments.
   template <class... A>
   requires requires(const Model& m, A&&... a) { m.f(std::forward<A>(a)...); }
   decltype(auto) f(A&&... a) const { return model.f(std::forward<A>(a)...); }
@@ -185,6 +193,7 @@ struct with_numeric_jacobians : detail::forwarded_state<Model>,
   template <class... A>
   requires requires(const Model& m, A&&... a) { m.boxminus(std::forward<A>(a)...); }
   decltype(auto) boxminus(A&&... a) const { return model.boxminus(std::forward<A>(a)...); }
+  ///@}
 
   // -------------------------------------------------------------------------------------------
   // Added Jacobians.
@@ -241,6 +250,7 @@ struct with_numeric_jacobians : detail::forwarded_state<Model>,
   }
 };
 
+/// Deduces the model's type: `kf::with_numeric_jacobians wrapped{model};`.
 template <class Model>
 with_numeric_jacobians(Model) -> with_numeric_jacobians<Model>;
 

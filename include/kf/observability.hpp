@@ -72,11 +72,11 @@ std::vector<vector<N, Scalar>> variance_ratio(
 template <int N, class Scalar = double>
 class variance_reduction {
  public:
-  using covariance = matrix<N, N, Scalar>;
+  using covariance = matrix<N, N, Scalar>;  ///< N × N, the type of the P recorded
 
   /// One sensor's total.
   struct sensor_total {
-    std::string sensor;
+    std::string sensor;                                       ///< the sensor's name, as recorded
     vector<N, Scalar> reduction = vector<N, Scalar>::Zero();  ///< Σ diag(P⁻) − diag(P⁺)
     std::size_t updates = 0;                                  ///< the updates recorded
   };
@@ -129,13 +129,14 @@ inline constexpr double default_observability_tolerance = 1e-9;
 /// The eigen-decomposition of an observability Gramian W (symmetric positive semi-definite).
 template <int N, class Scalar = double>
 struct observability_analysis {
-  matrix<N, N, Scalar> gramian;
+  matrix<N, N, Scalar> gramian;     ///< W, as analysed
   vector<N, Scalar> eigenvalues;    ///< ascending: eigenvalues[0] is the least observable
   matrix<N, N, Scalar> directions;  ///< unit eigenvectors, column j for eigenvalues[j]; a
                                     ///< direction's sign is arbitrary
   int rank = 0;                     ///< eigenvalues > relative_tolerance · largest eigenvalue
-  Scalar relative_tolerance = 0;
+  Scalar relative_tolerance = 0;    ///< the tolerance the rank was counted with
 
+  /// True when every direction is observable: rank N.
   bool full_rank() const noexcept { return rank == N; }
 
   /// The least observable direction: the unit state direction the measurements inform least.
@@ -193,7 +194,7 @@ observability_analysis<N, Scalar> analyse_observability(
 template <int N, class Scalar = double>
 class observability_window {
  public:
-  using covariance = matrix<N, N, Scalar>;
+  using covariance = matrix<N, N, Scalar>;  ///< N × N, the type of F, Φ and W
   /// The error vector: the state of a vector-space model, the tangent of one on a manifold.
   using state = vector<N, Scalar>;
 
@@ -261,10 +262,13 @@ class observability_window {
     observe(detail::linearize_h(process, model, x).H, model.R(x));
   }
 
+  /// W, the Gramian so far.
   const covariance& gramian() const noexcept { return W_; }
   const covariance& transition() const noexcept { return Phi_; }  ///< Φ(now, start)
+  /// The number of measurements added.
   std::size_t measurements() const noexcept { return measurements_; }
 
+  /// analyse_observability of the Gramian so far.
   observability_analysis<N, Scalar> analyse(
       Scalar relative_tolerance = default_observability_tolerance) const {
     return analyse_observability(W_, relative_tolerance);

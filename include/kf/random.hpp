@@ -55,15 +55,19 @@ inline double portable_log(double x) {
 /// [0, 1) and normal() ~ N(0, 1), both reproducible bit for bit for a given seed.
 class random_generator {
  public:
-  using result_type = std::uint64_t;
+  using result_type = std::uint64_t;  ///< what operator() returns: 64 random bits
 
+  /// The generator of `seed`: its four words of state are splitmix64's first four outputs from
+  /// it, so every seed, 0 included, gives a valid state.
   explicit random_generator(std::uint64_t seed) {
     std::uint64_t sm = seed;
     for (auto& word : s_)
       word = detail::splitmix64(sm);  // never all zero: splitmix64 is a bijection
   }
 
+  /// 0, the least value of operator().
   static constexpr result_type min() { return 0; }
+  /// 2⁶⁴ − 1, the greatest value of operator().
   static constexpr result_type max() { return std::numeric_limits<result_type>::max(); }
 
   /// The next 64 random bits.

@@ -56,7 +56,8 @@ constexpr std::string_view to_string(status s) noexcept {
 
 /// The result of `predict`: converts to `true` when the prediction was applied.
 struct predict_result {
-  kf::status status = kf::status::accepted;
+  kf::status status = kf::status::accepted;  ///< accepted, or why the prediction was refused
+  /// True when the prediction was applied (status accepted).
   constexpr explicit operator bool() const noexcept { return status == kf::status::accepted; }
 };
 
@@ -65,11 +66,12 @@ struct predict_result {
 /// as the update got (the NIS is NaN when S could not be factored).
 template <int M, class Scalar = double>
 struct [[nodiscard]] update_result {
-  kf::status status = kf::status::accepted;
-  vector<M, Scalar> innovation = vector<M, Scalar>::Zero();
-  matrix<M, M, Scalar> innovation_covariance = matrix<M, M, Scalar>::Zero();
-  Scalar nis = std::numeric_limits<Scalar>::quiet_NaN();
+  kf::status status = kf::status::accepted;  ///< accepted, or why the update was refused
+  vector<M, Scalar> innovation = vector<M, Scalar>::Zero();                   ///< y = z ⊖ h(x⁻)
+  matrix<M, M, Scalar> innovation_covariance = matrix<M, M, Scalar>::Zero();  ///< S
+  Scalar nis = std::numeric_limits<Scalar>::quiet_NaN();  ///< yᵀ S⁻¹ y (NaN if S did not factor)
 
+  /// True when the measurement was applied (status accepted).
   constexpr explicit operator bool() const noexcept { return status == kf::status::accepted; }
 };
 

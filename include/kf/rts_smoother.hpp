@@ -280,10 +280,11 @@ class backward_step {
 /// step k ← k + 1 failed (the pass runs from n down to 0).
 template <class Filter>
 struct [[nodiscard]] smoothed_trajectory {
-  kf::status status = kf::status::accepted;
-  std::size_t failed_step = 0;
-  std::vector<gaussian_estimate<Filter>> estimates;
+  kf::status status = kf::status::accepted;          ///< accepted, or why a backward step failed
+  std::size_t failed_step = 0;                       ///< k, when the step k ← k + 1 failed
+  std::vector<gaussian_estimate<Filter>> estimates;  ///< steps 0..n in order; empty on failure
 
+  /// True when the pass was smoothed (status accepted).
   constexpr explicit operator bool() const noexcept { return status == kf::status::accepted; }
 };
 

@@ -24,12 +24,12 @@ template <int N, int Count, class Scalar = double>
 struct sigma_weights {
   static_assert(Count == 2 * N || Count == 2 * N + 1,
                 "kf::sigma_weights: a symmetric set has 2N or 2N + 1 points");
-  static constexpr int dimension = N;
-  static constexpr int count = Count;
-  static constexpr bool has_center = Count == 2 * N + 1;
-  vector<Count, Scalar> Wm;
-  vector<Count, Scalar> Wc;
-  Scalar gamma;  ///< the spread: the points are x ⊞ ±γ Lᵢ
+  static constexpr int dimension = N;                     ///< N, the dimension of the set
+  static constexpr int count = Count;                     ///< the number of points
+  static constexpr bool has_center = Count == 2 * N + 1;  ///< true when χ₀ = x is a point
+  vector<Count, Scalar> Wm;  ///< the mean weights, centre first when there is one
+  vector<Count, Scalar> Wc;  ///< the covariance weights, in the same order
+  Scalar gamma;              ///< the spread: the points are x ⊞ ±γ Lᵢ
 };
 
 namespace detail {
@@ -77,6 +77,7 @@ struct merwe_scaled {
   double beta = 2.0;   ///< prior-distribution term, β ≥ 0 (2 for Gaussian)
   double kappa = 0.0;  ///< secondary scaling, N + κ > 0
 
+  /// The number of points in dimension N: 2N + 1.
   template <int N>
   static constexpr int count = 2 * N + 1;
 
@@ -114,6 +115,7 @@ struct merwe_scaled {
 struct julier {
   double kappa = 0.0;  ///< N + κ > 0
 
+  /// The number of points in dimension N: 2N + 1.
   template <int N>
   static constexpr int count = 2 * N + 1;
 
@@ -125,6 +127,7 @@ struct julier {
                                  "), got kappa = " + std::to_string(kappa));
   }
 
+  /// The weights for dimension N (validated first).
   template <int N, class Scalar = double>
   sigma_weights<N, count<N>, Scalar> weights() const {
     validate(N);
@@ -138,11 +141,14 @@ struct julier {
 /// The third-degree spherical-radial cubature rule (Arasaratnam & Haykin 2009): 2N
 /// points x ⊞ ±√N Lᵢ, each of weight 1/(2N). No parameters and no negative weight.
 struct spherical_cubature {
+  /// The number of points in dimension N: 2N.
   template <int N>
   static constexpr int count = 2 * N;
 
+  /// Accepts every dimension: the rule has no parameters.
   void validate(int) const {}
 
+  /// The weights for dimension N.
   template <int N, class Scalar = double>
   sigma_weights<N, count<N>, Scalar> weights() const {
     sigma_weights<N, count<N>, Scalar> s;

@@ -34,6 +34,8 @@
 #include "kf/dual.hpp"
 #include "kf/types.hpp"
 
+/// Rotations in three dimensions (SO(3)) for manifold states: quaternions (w, x, y, z) and rotation
+/// vectors, ⊞ and ⊟, their matrix forms and Jacobians, as templates that also run on kf::dual.
 namespace kf::so3 {
 
 namespace detail {
@@ -254,10 +256,10 @@ matrix<3, 3, T> to_rotation_matrix(const vector<4, T>& q) {
                          {T(2) * (xz - wy), T(2) * (yz + wx), T(1) - T(2) * (xx + yy)}};
 }
 
-/// The unit quaternion of a rotation matrix, with w ≥ 0, by Shepperd's method (J. Guidance and
-/// Control 1(3), 1978): of 4w², 4x², 4y², 4z² (= 1 + tr R, 1 + 2Rᵢᵢ − tr R) the largest, which is
-/// ≥ 1, gives its component by a square root and the other three by division, so no square root
-/// is taken of a small, cancelled number. The result is normalised.
+/// The unit quaternion of a rotation matrix, with w ≥ 0, by Shepperd's method (1978): of 4w², 4x²,
+/// 4y², 4z² (= 1 + tr R, 1 + 2Rᵢᵢ − tr R) the largest, which is ≥ 1, gives its component by a
+/// square root and the other three by division, so no square root is taken of a small, cancelled
+/// number. The result is normalised. (S. W. Shepperd, J. Guidance and Control 1(3), 1978.)
 template <class T>
 vector<4, T> from_rotation_matrix(const matrix<3, 3, T>& R) {
   using std::sqrt;

@@ -25,6 +25,9 @@ namespace kf {
 /// update:  the array algorithm of Morf & Kailath (1975): an orthogonal Θ takes
 ///          [√R  H S; 0  S] to the lower-triangular [√S_y 0; K̄ S⁺], with √S_y √S_yᵀ = H P Hᵀ + R,
 ///          K̄ = P Hᵀ √S_y⁻ᵀ (so K = K̄ √S_y⁻¹) and S⁺ S⁺ᵀ = P − K̄ K̄ᵀ.
+///
+/// predict, update, x(), P(), sqrt_P(), reset and the other members every filter shares are its
+/// base's, kf::detail::filter_shell (not in this reference): the main page lists them.
 template <class Process>
 class sr_ekf : public detail::filter_shell<sr_ekf<Process>> {
   using shell = detail::filter_shell<sr_ekf<Process>>;
@@ -128,15 +131,20 @@ class sr_ekf : public detail::filter_shell<sr_ekf<Process>> {
   }
 };
 
+/// kf::sr_ekf's traits: its process model, no sigma-point scheme, only the factor S stored.
 template <class Process>
 struct filter_traits<sr_ekf<Process>>
     : detail::traits_of<Process, void, covariance_storage::factor> {
-  static constexpr const char* name = "kf::sr_ekf";
+  static constexpr const char* name = "kf::sr_ekf";  ///< the filter's name in messages
 };
 
+///@{
+
+/// Deduces the process model's type: `kf::sr_ekf filter{model, x0, P0};`.
 template <class Process, class State, class Covariance>
 sr_ekf(Process, State, Covariance) -> sr_ekf<Process>;
 template <class Process, class State, class Covariance>
 sr_ekf(Process, State, Covariance, filter_options) -> sr_ekf<Process>;
+///@}
 
 }  // namespace kf

@@ -53,6 +53,9 @@ enum class sr_update_form {
 ///          Pxz = Σ Wcᵢ (χᵢ ⊟ x⁻)(Zᵢ ⊖ ẑ)ᵀ, K = (Pxz / Syyᵀ) / Syy, x = x⁻ ⊞ K (z ⊖ ẑ),
 ///          S⁺ by the chosen sr_update_form (by default with Syy and K Syy from one QR of the
 ///          measurement and state deviations together).
+///
+/// predict, update, x(), P(), sqrt_P(), scheme(), reset and the other members every filter shares
+/// are its base's, kf::detail::filter_shell (not in this reference): the main page lists them.
 // Scheme is constrained on the class itself (not only by the static_assert below) so that the
 // deduction guide implied by the (model, x0, P0, scheme) constructor is discarded, without
 // instantiating the class, when the fourth argument is a kf::filter_options.
@@ -65,8 +68,8 @@ class sr_ukf : public detail::filter_shell<sr_ukf<Process, Scheme>> {
   using shell::N;
   using typename shell::state, typename shell::tangent, typename shell::covariance,
       typename shell::scalar;
-  using scheme_type = Scheme;
-  static constexpr int points = Scheme::template count<N>;
+  using scheme_type = Scheme;                               ///< the sigma-point scheme
+  static constexpr int points = Scheme::template count<N>;  ///< the number of sigma points
 
   /// Starts from x0 and P0 (factored here, once) with the default scheme. Throws
   /// std::invalid_argument if x0 is not finite, P0 is not symmetric positive definite, or an
@@ -82,6 +85,7 @@ class sr_ukf : public detail::filter_shell<sr_ukf<Process, Scheme>> {
         form_(validated(form)),
         steps_(this->weights(), "kf::sr_ukf") {}
 
+  /// The form of the measurement update, chosen at construction.
   sr_update_form update_form() const { return form_; }
 
  private:
@@ -157,6 +161,7 @@ class sr_ukf : public detail::filter_shell<sr_ukf<Process, Scheme>> {
   // A row of S⁺ below min_innovation_rcond (default kf::default_min_factor_resolution, 1e-10)
   // times its spread is refused as ill_conditioned: the σ it would report is known to ε over
   // that ratio at best. A fix of 1 cm against a prior of 100 km is a ratio of 1e-7, and passes.
+  // (In float a σ at float's resolution of the state passes: kf::default_min_factor_resolution.)
   status check_posterior(const covariance& S, const matrix<N, points, scalar>& dX) const {
     const double min_ratio =
         this->options_.min_innovation_rcond.value_or(default_min_factor_resolution);
@@ -241,12 +246,17 @@ class sr_ukf : public detail::filter_shell<sr_ukf<Process, Scheme>> {
   detail::sigma_square_root<N, points, scalar> steps_;
 };
 
+/// kf::sr_ukf's traits: its process model, its sigma-point scheme, only the factor S stored.
 template <class Process, class Scheme>
 struct filter_traits<sr_ukf<Process, Scheme>>
     : detail::traits_of<Process, Scheme, covariance_storage::factor> {
-  static constexpr const char* name = "kf::sr_ukf";
+  static constexpr const char* name = "kf::sr_ukf";  ///< the filter's name in messages
 };
 
+///@{
+
+/// Deduces the process model's type, and the scheme's when one is given:
+/// `kf::sr_ukf filter{model, x0, P0, kf::julier{}};`.
 template <class Process, class State, class Covariance, sigma_point_scheme Scheme>
 sr_ukf(Process, State, Covariance, Scheme) -> sr_ukf<Process, Scheme>;
 template <class Process, class State, class Covariance, sigma_point_scheme Scheme>
@@ -260,5 +270,6 @@ template <class Process, class State, class Covariance>
 sr_ukf(Process, State, Covariance, filter_options) -> sr_ukf<Process>;
 template <class Process, class State, class Covariance>
 sr_ukf(Process, State, Covariance, filter_options, sr_update_form) -> sr_ukf<Process>;
+///@}
 
 }  // namespace kf

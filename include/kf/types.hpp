@@ -23,9 +23,9 @@ using matrix = Eigen::Matrix<Scalar, Rows, Cols>;
 /// On a manifold the state has N numbers and its error K (the model's tangent): F and Q are K × K.
 template <int N, class Scalar = double, int K = N>
 struct transition {
-  vector<N, Scalar> x;
-  matrix<K, K, Scalar> F;
-  matrix<K, K, Scalar> Q;
+  vector<N, Scalar> x;     ///< f(x), the propagated state
+  matrix<K, K, Scalar> F;  ///< ∂f/∂x; on a manifold ∂[f(x ⊞ δ) ⊟ f(x)]/∂δ at δ = 0
+  matrix<K, K, Scalar> Q;  ///< the process noise covariance over the step
 };
 
 /// The input type of a process model that declares none: `predict(dt)` then takes no input.

@@ -7,5 +7,6 @@
 #define KF_VERSION_PATCH 0
 
 namespace kf {
+/// "major.minor.patch", the KF_VERSION_* numbers as a string.
 inline constexpr const char* version = "0.1.0";
 }  // namespace kf
