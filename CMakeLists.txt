@@ -43,6 +43,7 @@ if(KF_INSTALL)
   install(FILES ${PROJECT_BINARY_DIR}/kf-config.cmake ${PROJECT_BINARY_DIR}/kf-config-version.cmake
           DESTINATION ${kf_cmake_dir})
   install(FILES ${PROJECT_BINARY_DIR}/kf.pc DESTINATION ${CMAKE_INSTALL_DATADIR}/pkgconfig)
+  include(cmake/package.cmake)
 endif()
 
 if(KF_BUILD_TESTS OR KF_BUILD_EXAMPLES OR KF_BUILD_BENCHMARKS OR KF_BUILD_FUZZERS)

@@ -1,4 +1,4 @@
-# Runs one consumer scenario (MODE = install | find_package | subdirectory | pkg_config) as a
+# Runs one consumer scenario (MODE = install | find_package | subdirectory | pkg_config | deb) as a
 # user would, in a scratch folder: configure, build and run a program that uses kf.
 cmake_minimum_required(VERSION 3.23)
 
@@ -41,6 +41,49 @@ elseif(MODE STREQUAL "pkg_config")
   string(STRIP "${last_output}" cflags)
   separate_arguments(cflags UNIX_COMMAND "${cflags}")
   file(MAKE_DIRECTORY ${build})
+  run(${CXX} ${cflags} -O1 ${CONSUMERS}/consumer.cpp -o ${build}/consumer)
+  run(${build}/consumer)
+  message("${last_output}")
+elseif(MODE STREQUAL "deb")
+  # The Debian package (cmake/package.cmake): cpack builds it from this build tree, dpkg-deb
+  # checks what it declares and holds and unpacks it into a scratch root, and a program is built
+  # against that root alone, through find_package and through pkg-config.
+  run(${CPACK} -G DEB --config ${KF_BINARY_DIR}/CPackConfig.cmake -B ${build}/package)
+  file(GLOB debs ${build}/package/libkf-dev_*_all.deb)
+  list(LENGTH debs n)
+  if(NOT n EQUAL 1)
+    message(FATAL_ERROR "cpack made ${n} libkf-dev_*_all.deb packages, not one: ${debs}")
+  endif()
+  run(dpkg-deb --field ${debs} Package Architecture Depends)
+  foreach(field "Package: libkf-dev" "Architecture: all" "Depends: libeigen3-dev \\(>= 3.4\\)")
+    if(NOT last_output MATCHES "${field}")
+      message(FATAL_ERROR "the package's control lacks `${field}`:\n${last_output}")
+    endif()
+  endforeach()
+  run(dpkg-deb --contents ${debs})
+  foreach(f usr/include/kf/kf.hpp usr/include/kf/detail/filter_shell.hpp
+            usr/share/cmake/kf/kf-config.cmake usr/share/cmake/kf/kf-targets.cmake
+            usr/share/pkgconfig/kf.pc usr/share/doc/libkf-dev/copyright
+            usr/share/doc/libkf-dev/README.md usr/share/doc/libkf-dev/docs/writing-a-model.md)
+    if(NOT last_output MATCHES " \\./${f}\n")
+      message(FATAL_ERROR "the package does not hold /${f}:\n${last_output}")
+    endif()
+  endforeach()
+  set(root ${build}/root)
+  run(dpkg-deb -x ${debs} ${root})
+  run(${CMAKE_COMMAND} -S ${CONSUMERS}/find_package -B ${build}/find_package -G ${CMAKE_GENERATOR}
+      -DCMAKE_CXX_COMPILER=${CXX} -DCMAKE_PREFIX_PATH=${root}/usr -DCMAKE_BUILD_TYPE=Release
+      -DCMAKE_FIND_USE_PACKAGE_REGISTRY=OFF)
+  run(${CMAKE_COMMAND} --build ${build}/find_package)
+  run(${build}/find_package/consumer)
+  message("${last_output}")
+  set(ENV{PKG_CONFIG_PATH} ${root}/usr/share/pkgconfig)
+  run(pkg-config --cflags kf)
+  if(NOT last_output MATCHES "${root}/usr/share/pkgconfig/../../include")
+    message(FATAL_ERROR "kf.pc in the unpacked package points elsewhere: ${last_output}")
+  endif()
+  string(STRIP "${last_output}" cflags)
+  separate_arguments(cflags UNIX_COMMAND "${cflags}")
   run(${CXX} ${cflags} -O1 ${CONSUMERS}/consumer.cpp -o ${build}/consumer)
   run(${build}/consumer)
   message("${last_output}")
