@@ -20,6 +20,7 @@ and those of the fault runs (examples/hydrofoil/README.md gives their commands):
 import argparse
 import csv
 import json
+import math
 import os
 import sys
 
@@ -27,10 +28,11 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.ticker import FuncFormatter  # noqa: E402
+from matplotlib.ticker import FuncFormatter, MaxNLocator, NullLocator  # noqa: E402
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "common"))
-from plot_style import finish, legend_right, plain_log_ticks  # noqa: E402
+from plot_style import (SpacedTicks, decade_multiples, finish, legend_right,  # noqa: E402
+                        plain_log_ticks)
 
 REQ = {"trim": 0.5, "height": 0.1, "aoa": 0.5}  # the article's requirements, 1 sigma at cruise
 FILTERS = ["article", "ekf", "ukf", "sr-ekf", "sr-ukf"]
@@ -44,6 +46,9 @@ CRUISE = (120.0, 1080.0)
 # One line style per filter, so that coinciding sigmas stay visible.
 SIGMA_STYLE = [dict(lw=3.0, alpha=0.45), dict(lw=1.4, ls="--"), dict(lw=1.4, ls=":"),
                dict(lw=1.0, ls="-."), dict(lw=1.0, ls=(0, (1, 3)))]
+# Windows the error panels of Figs. 7-9 draw the run in: 240, about 3 px each at the figure's width
+# (5 samples of FAST's 1200 s at 1 Hz), see fig_output.
+ENVELOPE_WINDOWS = 240
 
 
 def read_csv(path):
@@ -86,6 +91,33 @@ def band(ax, t, centre, sigma, colour):
     ax.fill_between(t, [c - s for c, s in zip(centre, sigma)],
                     [c + s for c, s in zip(centre, sigma)], color=colour, alpha=0.2, lw=0,
                     label="estimate ±1σ")
+
+
+def envelope(t, values, window):
+    """Per run of `window` samples: its middle time, smallest and largest value."""
+    mid, lo, hi = [], [], []
+    for i in range(0, len(values), window):
+        part = values[i:i + window]
+        mid.append(0.5 * (t[i] + t[min(i + window, len(t)) - 1]))
+        lo.append(min(part))
+        hi.append(max(part))
+    return mid, lo, hi
+
+
+def symlog_error_axis(ax, linear, outer, mark):
+    """A y axis linear within ±linear and logarithmic out to ±outer, the linear part about half of
+    the height; labelled at 0, the linear part's steps, the powers of ten beyond, ±mark and 5 and
+    2 times the powers of ten, in that order as long as their labels leave room."""
+    decades = math.log10(outer / linear)
+    ax.set_yscale("symlog", linthresh=linear, linscale=0.9 * max(decades, 0.5))
+    steps = [v for v in MaxNLocator(nbins=4, steps=[1, 2, 2.5, 5, 10]).tick_values(0, linear)
+             if 0 < v < 0.95 * linear]
+    decade, more = ([v for v in decade_multiples(subs)(linear, outer) if v > linear]
+                    for subs in ((1.0,), (5.0, 2.0)))
+    wanted = [0.0] + [x for v in steps[::-1] + decade + [mark] + more for x in (v, -v)]
+    ax.yaxis.set_major_locator(SpacedTicks(lambda vmin, vmax: wanted))
+    ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: "%g" % v))
+    ax.yaxis.set_minor_locator(NullLocator())
 
 
 def fig_biases(ts, filt, out, dpi):
@@ -143,7 +175,16 @@ def fig_output(fast, fast_log, filt, key, out, dpi):
     }[key]
     col, unit, shown, name, label = spec
     ref = timeseries(fast, filt)
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(9.5, 6.4), sharex=True)
+    t = ref["t_s"]
+    err = [e - tr for e, tr in zip(ref["%s_est_%s" % (col, unit)], ref["%s_true_%s" % (col, unit)])]
+    sig = ref["%s_sigma_%s" % (col, unit)]
+    in_cruise = [abs(e) for e, tt in zip(err, t) if CRUISE[0] <= tt <= CRUISE[1]]
+    lim = 1.3 * max(max(in_cruise), 3 * max(s for s, tt in zip(sig, t) if CRUISE[0] <= tt <= CRUISE[1]))
+    # Does the error leave the cruise scale? The AoA's does at 0.5 m/s, by 10-100 times: its error
+    # panel is then linear within the cruise scale and logarithmic beyond, and taller.
+    wide = max(abs(e) for e in err) > lim
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(9.5, 7.6 if wide else 6.4), sharex=True,
+                                      gridspec_kw=dict(height_ratios=(1, 1.5 if wide else 1)))
     shade_manoeuvres(top, ref)
     for i, f in enumerate(FILTERS):
         ts = timeseries(fast, f)
@@ -162,19 +203,38 @@ def fig_output(fast, fast_log, filt, key, out, dpi):
             title="%s — %s: filter σ (FAST; dashed: cruise window)" % (label,
                                                                      "angle of attack" if key == "aoa" else key))
     top.grid(alpha=0.3, which="both")
+    # The height's σ spans less than a decade (0.05-0.18 m), where 1, 2, 5 times the powers of ten
+    # left only 0.05 and 0.1 labelled: plain_log_ticks then labels 0.06, 0.07, … as well.
     plain_log_ticks(top)
     legend_right(top)
 
     shade_manoeuvres(bottom, ref)
-    t = ref["t_s"]
-    err = [e - tr for e, tr in zip(ref["%s_est_%s" % (col, unit)], ref["%s_true_%s" % (col, unit)])]
-    sig = ref["%s_sigma_%s" % (col, unit)]
-    bottom.fill_between(t, [-s for s in sig], sig, color="C0", alpha=0.25, lw=0, label="±1σ")
-    bottom.plot(t, [3 * s for s in sig], color="C0", lw=0.6, ls="--", label="±3σ")
-    bottom.plot(t, [-3 * s for s in sig], color="C0", lw=0.6, ls="--")
-    bottom.plot(t, err, color="k", lw=0.7, label="actual error (%s)" % filt)
-    in_cruise = [abs(e) for e, tt in zip(err, t) if CRUISE[0] <= tt <= CRUISE[1]]
-    lim = 1.3 * max(max(in_cruise), 3 * max(s for s, tt in zip(sig, t) if CRUISE[0] <= tt <= CRUISE[1]))
+    # At 0.5 m/s (before take-off, after landing) the hull-borne heave's vertical velocity (up to
+    # 0.26 m/s, period 6 s) swings the AoA by ±25°, and its error (several degrees) and σ swing
+    # with it within a few 1 Hz samples. Drawn as lines at the whole run's time scale (about two
+    # samples a pixel) they filled their range with ink: a solid block, off the cruise scale too,
+    # that hid σ and could not be read.
+    # So per window of w samples (ENVELOPE_WINDOWS over the run, a few pixels each) the error's
+    # min-max band is drawn (every extreme kept: no error magnitude is smoothed away, unlike a
+    # running mean or RMS), and its line over it only in the windows it can be read in, those
+    # whose samples span less than a quarter of the cruise scale (all of cruise); σ is drawn as
+    # its largest value in the window, the outer edge its band had anyway.
+    w = max(1, -(-len(t) // ENVELOPE_WINDOWS))
+    tw, err_lo, err_hi = envelope(t, err, w)
+    sig_hi = envelope(t, sig, w)[2]
+    line = [e if err_hi[i // w] - err_lo[i // w] < lim / 2 else float("nan")
+            for i, e in enumerate(err)]
+    bottom.fill_between(tw, [-s for s in sig_hi], sig_hi, color="C0", alpha=0.25, lw=0,
+                        label="±1σ")
+    bottom.plot(tw, [3 * s for s in sig_hi], color="C0", lw=0.6, ls="--", label="±3σ")
+    bottom.plot(tw, [-3 * s for s in sig_hi], color="C0", lw=0.6, ls="--")
+    bottom.fill_between(tw, err_lo, err_hi, color="k", alpha=0.3, lw=0,
+                        label="error, min-max per %g s" % (w * (t[-1] - t[0]) / (len(t) - 1)))
+    bottom.plot(t, line, color="k", lw=0.7, label="actual error (%s)" % filt)
+    if wide:
+        outer = 1.15 * max(max(abs(e) for e in err), 3 * max(sig))
+        symlog_error_axis(bottom, lim, outer, REQ[key])
+        lim = outer
     if REQ[key] < 1.2 * lim:
         lim = max(lim, 1.15 * REQ[key])
         bottom.axhline(REQ[key], color="r", lw=1.2, label="±requirement")
@@ -183,7 +243,7 @@ def fig_output(fast, fast_log, filt, key, out, dpi):
     else:
         note = " (requirement ±%g %s off scale)" % (REQ[key], shown)
     bottom.set_ylim(-lim, lim)
-    bottom.set(xlabel="time [s]", ylabel="error [%s]" % shown,
+    bottom.set(xlabel="time [s]", ylabel="error [%s]%s" % (shown, " (symlog)" if wide else ""),
                title="estimate − truth, one seed%s" % note)
     bottom.grid(alpha=0.3)
     legend_right(bottom)
