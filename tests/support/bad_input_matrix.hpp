@@ -268,8 +268,9 @@ std::string run_row(int index, bool downdate_form) {
       case 0:
         return throws([&] { make_filter<Filter>(vec{1, inf}, P0, {}, downdate_form); });
       case 1:
-        return throws(
-            [&] { make_filter<Filter>(x0, mat{{1, S(0.5)}, {S(0.1), 1}}, {}, downdate_form); });
+        return throws([&] {
+          make_filter<Filter>(x0, mat{{1, S(0.5)}, {S(0.1), 1}}, {}, downdate_form);
+        });
       case 2:
         return throws([&] { make_filter<Filter>(x0, mat{{1, 2}, {2, 1}}, {}, downdate_form); });
       case 3:
@@ -289,7 +290,7 @@ std::string run_row(int index, bool downdate_form) {
     }
   }
   // With P0 = 0.25 I, S = diag(0.5, 0.29): y/√S₀₀ overflows, the path of the fuzzer's NaN NIS.
-  const mat P_start = row.tag == row_tag::huge_P0 ? mat{{numbers::huge_variance, 0}, {0, 1}}
+  const mat P_start = row.tag == row_tag::huge_P0  ? mat{{numbers::huge_variance, 0}, {0, 1}}
                       : row.tag == row_tag::huge_z ? mat(S(0.25) * mat::Identity())
                                                    : P0;
   Filter filter = make_filter<Filter>(
