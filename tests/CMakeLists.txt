@@ -4,11 +4,11 @@ find_package(doctest 2.4 REQUIRED)
 include(doctest)
 
 # doctest's main, compiled once for every test executable, and the shared test systems
-# (support/linear_models.cpp), compiled once as a static library: the linker takes its object only
+# (support/linear_models*.cpp), compiled once as a static library: the linker takes its object only
 # into a test that uses one of its systems. That keeps it out of the heap-accounting tests, whose
 # Eigen is configured differently (support/heap_accounting.hpp): linked together, the linker would
 # keep one copy of Eigen's inline allocator, possibly the one without the allocation check.
-add_library(kf_test_systems STATIC support/linear_models.cpp)
+add_library(kf_test_systems STATIC support/linear_models.cpp support/linear_models_large.cpp)
 target_link_libraries(kf_test_systems PUBLIC kf::kf kf_warnings)
 target_include_directories(kf_test_systems PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 add_library(kf_test_main OBJECT main.cpp)
@@ -68,7 +68,8 @@ endif()
 # in optimised builds and 0.1 h in the others (ASan -O1 runs the filters ~15 times slower). The
 # sanitizer preset does not build it (KF_BUILD_SOAK=OFF): a tenth of an hour said little about a
 # long run and cost CI two minutes. What it alone ran under the sanitizers was the hydrofoil's
-# float model; the filters in float stay sanitized in filters_consistency_test and unscented_test.
+# float model; the filters in float stay sanitized in filters_consistency_test and
+# unscented_robustness_test.
 if(KF_BUILD_SOAK
    AND TARGET kf_hydrofoil
    AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/soak_test.cpp)

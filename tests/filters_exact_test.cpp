@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // On linear-Gaussian systems every variant is the exact Kalman filter: random stable systems of
-// sizes 1, 2, 6 and 13, the README's template models (automatic differentiation), and models with
-// an input.
+// sizes 1 and 2 (6 and 13 in their own files), the README's template models (automatic
+// differentiation), and models with an input.
 #include <cmath>
 #include <kf/kf.hpp>
 #include <limits>
@@ -18,8 +18,9 @@ TEST_CASE_TEMPLATE(
     Variant, KF_ALL_VARIANTS) {
   SUBCASE("N = 1, M = 1") { check_equals_exact_kalman_filter<1, 1, Variant>(11); }
   SUBCASE("N = 2, M = 1") { check_equals_exact_kalman_filter<2, 1, Variant>(12); }
-  SUBCASE("N = 6, M = 3") { check_equals_exact_kalman_filter<6, 3, Variant>(13); }
-  SUBCASE("N = 13, M = 5") { check_equals_exact_kalman_filter<13, 5, Variant>(14); }
+  // N = 6 and N = 13 are filters_exact_n6_test.cpp and filters_exact_n13_test.cpp: one size of
+  // every filter per translation unit, since g++'s time grows faster than linearly with the
+  // Eigen types a unit instantiates (docs/building.md).
 }
 
 TEST_CASE_TEMPLATE(

@@ -1,8 +1,12 @@
 // SPDX-License-Identifier: MIT
-// The unscented filters and their building blocks: the sigma-point schemes reproduce the mean and
-// covariance they are drawn from, the unscented transform beats linearisation on the polar map,
-// every update draws fresh sigma points, the rank-one Cholesky update is exact and fails cleanly,
-// and the square-root UKF equals the UKF (and survives Dyer–McReynolds in its Joseph form).
+// The unscented building blocks: the sigma-point schemes reproduce the mean and covariance they
+// are drawn from, their weights are the documented ones, bad parameters are refused by name, the
+// unscented transform beats linearisation on the polar map, and the rank-one Cholesky update is
+// exact and fails cleanly.
+// The unscented tests are four translation units (unscented_test, unscented_stacked_test,
+// sr_ukf_test, unscented_robustness_test), each instantiating the filters at few sizes: g++'s
+// compile time grows faster than linearly with the Eigen types one unit instantiates
+// (docs/building.md measures it).
 #include <cmath>
 #include <kf/sigma_points.hpp>
 #include <kf/sr_ukf.hpp>
@@ -15,17 +19,10 @@
 #include "support/linear_models.hpp"
 
 using kf::testing::bitwise_equal;
-using kf::testing::linear_measurement;
 using kf::testing::linear_process;
 using kf::testing::near;
+using kf::testing::random_spd;
 using kf::testing::relative_distance;
-
-// Every class template member compiles, for double and float models.
-template class kf::ukf<linear_process<3, double>>;
-template class kf::ukf<linear_process<3, float>>;
-template class kf::sr_ukf<linear_process<3, double>>;
-template class kf::sr_ukf<linear_process<3, float>>;
-template class kf::sr_ukf<linear_process<3, double>, kf::spherical_cubature>;
 
 namespace {
 
@@ -33,21 +30,8 @@ namespace {
 // Sums of at most 27 weighted O(1) terms reproducing x and P: a few ulps per term.
 constexpr double moment_rel_tol = 1e-14;
 constexpr double moment_abs_tol = 1e-14;
-// Exact algebra computed two ways (sequential vs stacked update, QR vs products, sigma points vs
-// Jacobians) over at most 100 steps: rounding of order n·ε·cond per step stays far below this.
-constexpr double exact_rel_tol = 1e-9;
-// A single step computed two ways: no accumulation over steps.
-constexpr double one_step_rel_tol = 1e-12;
 // A rank-one update against refactoring the updated matrix: both backward stable, κ(A) ≤ ~100.
 constexpr double cholupdate_rel_tol = 1e-13;
-// The bound for the square-root forms on the Dyer–McReynolds problem.
-constexpr double dyer_rel_tol = 1e-6;
-
-template <int N>
-kf::matrix<N, N> random_spd(kf::random_generator& rng) {
-  const kf::matrix<N, N> B = kf::testing::random_matrix<N, N>(rng);
-  return B * B.transpose() / N + kf::matrix<N, N>::Identity();
-}
 
 /// The message of the std::invalid_argument that f throws, or "" when it throws none.
 template <class F>
@@ -267,63 +251,6 @@ TEST_CASE(
 // ---------------------------------------------------------------------------------------------
 // Fresh sigma points at every update.
 
-namespace {
-
-template <class Filter>
-void check_two_updates_equal_stacked(Filter first, Filter second) {
-  constexpr int N = 4;
-  kf::random_generator rng(77);
-  linear_measurement<N, 2> m1;
-  m1.Hm = kf::testing::random_matrix<2, N>(rng);
-  m1.Rm = random_spd<2>(rng) * 0.3;
-  linear_measurement<N, 1> m2;
-  m2.Hm = kf::testing::random_matrix<1, N>(rng);
-  m2.Rm(0, 0) = 0.2;
-  linear_measurement<N, 3> stacked;
-  stacked.Hm << m1.Hm, m2.Hm;
-  stacked.Rm.setZero();
-  stacked.Rm.template topLeftCorner<2, 2>() = m1.Rm;
-  stacked.Rm(2, 2) = m2.Rm(0, 0);
-  const kf::vector<2> z1{0.4, -1.1};
-  const kf::vector<1> z2{0.7};
-  const kf::vector<3> z{z1[0], z1[1], z2[0]};
-
-  // A predict first, so that a filter reusing the predict step's sigma points would be caught.
-  REQUIRE(first.predict(0.1));
-  REQUIRE(second.predict(0.1));
-  REQUIRE(first.update(m1, z1));
-  REQUIRE(first.update(m2, z2));
-  REQUIRE(second.update(stacked, z));
-  CHECK(near(first.x(), second.x(), 0, one_step_rel_tol));
-  CHECK(near(first.P(), second.P(), 0, one_step_rel_tol));
-}
-
-}  // namespace
-
-TEST_CASE("two updates in a row equal one update with the stacked measurement") {
-  constexpr int N = 4;
-  kf::random_generator rng(5);
-  linear_process<N> process;
-  process.A = 0.9 * kf::matrix<N, N>::Identity() + 0.1 * kf::testing::random_matrix<N, N>(rng);
-  process.Qd = 0.05 * random_spd<N>(rng);
-  const kf::vector<N> x0 = kf::testing::random_matrix<N, 1>(rng);
-  const kf::matrix<N, N> P0 = random_spd<N>(rng);
-  SUBCASE("ukf") {
-    check_two_updates_equal_stacked(kf::ukf{process, x0, P0}, kf::ukf{process, x0, P0});
-  }
-  SUBCASE("ukf, cubature") {
-    const kf::ukf f{process, x0, P0, kf::spherical_cubature{}};
-    check_two_updates_equal_stacked(f, f);
-  }
-  SUBCASE("sr_ukf, Joseph form") {
-    check_two_updates_equal_stacked(kf::sr_ukf{process, x0, P0}, kf::sr_ukf{process, x0, P0});
-  }
-  SUBCASE("sr_ukf, downdate form") {
-    const kf::sr_ukf f{process, x0, P0, kf::filter_options{}, kf::sr_update_form::downdate};
-    check_two_updates_equal_stacked(f, f);
-  }
-}
-
 // ---------------------------------------------------------------------------------------------
 // Rank-one Cholesky update and downdate.
 
@@ -380,302 +307,3 @@ TEST_CASE(
 
 // ---------------------------------------------------------------------------------------------
 // sr_ukf against ukf, and on Dyer–McReynolds.
-
-TEST_CASE("sr_ukf equals ukf (and the exact Kalman filter) on a random linear-Gaussian model") {
-  constexpr int N = 4;
-  constexpr int M = 2;
-  const kf::testing::random_linear_system<N, M> sys(2024);
-  kf::random_generator noise(99);
-  const auto run = [&](auto ukf_filter, auto sr_filter) {
-    kf::testing::exact_kalman_filter<N, M> exact{sys.x0, sys.P0};
-    kf::vector<N> x_true = sys.x0;
-    const kf::matrix<N, N> sqrt_Q = sys.process.Qd.llt().matrixL();
-    const kf::matrix<M, M> sqrt_R = sys.measurement.Rm.llt().matrixL();
-    for (int k = 0; k < 100; ++k) {
-      x_true = sys.process.A * x_true + sqrt_Q * kf::testing::random_matrix<N, 1>(noise);
-      const kf::vector<M> z =
-          sys.measurement.Hm * x_true + sqrt_R * kf::testing::random_matrix<M, 1>(noise);
-      REQUIRE(ukf_filter.predict(1.0));
-      REQUIRE(sr_filter.predict(1.0));
-      exact.predict(sys.process);
-      const auto r1 = ukf_filter.update(sys.measurement, z);
-      const auto r2 = sr_filter.update(sys.measurement, z);
-      REQUIRE(r1);
-      REQUIRE(r2);
-      exact.update(sys.measurement, z);
-      CHECK(near(r1.nis, r2.nis, 0, exact_rel_tol));
-      CHECK(near(r1.innovation_covariance, r2.innovation_covariance, 0, exact_rel_tol));
-    }
-    CHECK(near(sr_filter.x(), ukf_filter.x(), 0, exact_rel_tol));
-    CHECK(near(sr_filter.P(), ukf_filter.P(), 0, exact_rel_tol));
-    CHECK(near(ukf_filter.x(), exact.x, 0, exact_rel_tol));
-    CHECK(near(ukf_filter.P(), exact.P, 0, exact_rel_tol));
-    const kf::matrix<N, N> S = sr_filter.sqrt_P();
-    CHECK(S.isLowerTriangular(0.0));
-    CHECK((S.diagonal().array() > 0).all());
-  };
-  SUBCASE("merwe_scaled, Joseph form") {
-    run(kf::ukf{sys.process, sys.x0, sys.P0}, kf::sr_ukf{sys.process, sys.x0, sys.P0});
-  }
-  SUBCASE("merwe_scaled, downdate form") {
-    run(kf::ukf{sys.process, sys.x0, sys.P0},
-        kf::sr_ukf{sys.process, sys.x0, sys.P0, {}, kf::sr_update_form::downdate});
-  }
-  SUBCASE("merwe_scaled alpha = 0.1 (Wc0 < 0: the centre point downdates)") {
-    const kf::merwe_scaled scheme{.alpha = 0.1};
-    REQUIRE(scheme.weights<N>().Wc[0] < 0);
-    run(kf::ukf{sys.process, sys.x0, sys.P0, scheme},
-        kf::sr_ukf{sys.process, sys.x0, sys.P0, scheme});
-  }
-  SUBCASE("spherical_cubature") {
-    run(kf::ukf{sys.process, sys.x0, sys.P0, kf::spherical_cubature{}},
-        kf::sr_ukf{sys.process, sys.x0, sys.P0, kf::spherical_cubature{}});
-  }
-}
-
-namespace {
-
-/// The Dyer–McReynolds measurement: P0 = I₃, H = [[1, 1, 1], [1, 1, 1 + δ]], R = δ² I₂.
-struct dyer_measurement {
-  using state = kf::vector<3>;
-  using measurement = kf::vector<2>;
-  double delta;
-  measurement h(const state& x) const {
-    return {x[0] + x[1] + x[2], x[0] + x[1] + (1 + delta) * x[2]};
-  }
-  kf::matrix<2, 2> R(const state&) const { return delta * delta * kf::matrix<2, 2>::Identity(); }
-};
-
-/// P⁺ = I − Hᵀ (H Hᵀ + δ² I)⁻¹ H in closed form (simplified symbolically so that no term
-/// cancels): with D = 2(δ² + δ + 4), P⁺₁₁ = P⁺₂₂ = (2δ² + 2δ + 5)/D, P⁺₁₂ = −3/D,
-/// P⁺₁₃ = P⁺₂₃ = −(δ + 2)/D, P⁺₃₃ = (δ² + 4)/D.
-kf::matrix<3, 3> dyer_posterior(double d) {
-  const double D = 2 * (d * d + d + 4);
-  const double a = (2 * d * d + 2 * d + 5) / D;
-  const double b = -3 / D;
-  const double c = -(d + 2) / D;
-  const double e = (d * d + 4) / D;
-  return kf::matrix<3, 3>{{a, b, c}, {b, a, c}, {c, c, e}};
-}
-
-}  // namespace
-
-TEST_CASE(
-    "sr_ukf on Dyer–McReynolds: the joint and Joseph forms stay exact to 1e-6 down to δ = 1e-9") {
-  for (const auto form :
-       {kf::sr_update_form::joint, kf::sr_update_form::joseph, kf::sr_update_form::downdate}) {
-    const bool joseph = form != kf::sr_update_form::downdate;  // either array form
-    for (int e = 1; e <= 12; ++e) {
-      const double delta = std::pow(10.0, -e);
-      CAPTURE(joseph);
-      CAPTURE(delta);
-      kf::sr_ukf filter{linear_process<3>{}, kf::vector<3>::Zero(), kf::matrix<3, 3>::Identity(),
-                        kf::filter_options{}, form};
-      const kf::matrix<3, 3> S_before = filter.sqrt_P();
-      const dyer_measurement m{delta};
-      const auto result = filter.update(m, m.h(kf::vector<3>{0.3, -0.2, 0.5}));
-      const double error = relative_distance(filter.P(), dyer_posterior(delta));
-      MESSAGE((form == kf::sr_update_form::joint ? "joint   "
-               : joseph                          ? "joseph  "
-                                                 : "downdate")
-              << " δ = " << delta << ": " << kf::to_string(result.status)
-              << ", relative error of P " << error);
-      const kf::matrix<3, 3> S = filter.sqrt_P();
-      CHECK(S.allFinite());
-      CHECK(S.isLowerTriangular(0.0));
-      CHECK((S.diagonal().array() > 0).all());
-      if (result) {
-        CHECK(error <= dyer_rel_tol);  // whatever is accepted is right
-      } else {
-        CHECK((result.status == kf::status::downdate_failed ||
-               result.status == kf::status::ill_conditioned));
-        CHECK(bitwise_equal(filter.sqrt_P(), S_before));
-        CHECK(bitwise_equal(filter.x(), kf::vector<3>::Zero()));
-      }
-      if (joseph && delta >= 1e-9) CHECK(result);
-    }
-  }
-  // Below δ ≈ 1e-10 the rounding of h at the sigma points exceeds the information of the update:
-  // the guard (min_innovation_rcond) rejects it; turned off, the update goes through with a valid
-  // factor and the accuracy that rounding leaves.
-  kf::sr_ukf unguarded{linear_process<3>{}, kf::vector<3>::Zero(), kf::matrix<3, 3>::Identity(),
-                       kf::filter_options{.min_innovation_rcond = 0.0}};
-  const dyer_measurement m{1e-11};
-  CHECK(unguarded.update(m, m.h(kf::vector<3>{0.3, -0.2, 0.5})));
-  CHECK((unguarded.sqrt_P().diagonal().array() > 0).all());
-}
-
-TEST_CASE("sr_ukf: a failing downdate reports downdate_failed and leaves x and S bitwise alone") {
-  // Dyer–McReynolds under the downdate form, δ from 1e-8 down (the information guard off, so that
-  // the downdate is what decides): the posterior variance along (1, 1, 1) is ~δ², below ε of the
-  // prior's, so removing K Syy column by column needs √(L_kk² − v_k²) of a difference lost to
-  // rounding. Where exactly it first fails moves with the rounding of the factors (1e-8 or
-  // 1e-9); that it fails in this range, and what it then leaves behind, does not.
-  bool failed = false;
-  for (const double delta : {1e-8, 1e-9, 1e-10, 1e-11, 1e-12}) {
-    kf::sr_ukf filter{linear_process<3>{}, kf::vector<3>{0.1, 0.2, 0.3},
-                      kf::matrix<3, 3>::Identity(), kf::filter_options{.min_innovation_rcond = 0.0},
-                      kf::sr_update_form::downdate};
-    const kf::vector<3> x_before = filter.x();
-    const kf::matrix<3, 3> S_before = filter.sqrt_P();
-    const dyer_measurement m{delta};
-    const auto result = filter.update(m, kf::vector<2>{0.6, 0.6});
-    if (result) continue;
-    CAPTURE(delta);
-    CHECK(result.status == kf::status::downdate_failed);
-    CHECK(bitwise_equal(filter.x(), x_before));
-    CHECK(bitwise_equal(filter.sqrt_P(), S_before));
-    // The innovation part of the result was filled before the failure.
-    CHECK(std::isfinite(result.nis));
-    failed = true;
-    break;
-  }
-  CHECK(failed);
-}
-
-// ---------------------------------------------------------------------------------------------
-// States and measurements that wrap.
-
-namespace {
-
-double wrap(double a) { return std::remainder(a, 2 * std::numbers::pi); }
-
-/// A heading θ that wraps at ±π, constant over time.
-struct heading_process {
-  using state = kf::vector<1>;
-  state f(const state& x, double) const { return x; }
-  kf::matrix<1, 1> Q(const state&, double) const { return kf::matrix<1, 1>{0.01 * 0.01}; }
-  state boxplus(const state& x, const state& dx) const { return state{wrap(x[0] + dx[0])}; }
-  state boxminus(const state& a, const state& b) const { return state{wrap(a[0] - b[0])}; }
-};
-
-struct heading_measurement {
-  using state = kf::vector<1>;
-  using measurement = kf::vector<1>;
-  measurement h(const state& x) const { return x; }
-  kf::matrix<1, 1> R(const state&) const { return kf::matrix<1, 1>{0.1 * 0.1}; }
-  measurement residual(const measurement& z, const measurement& zhat) const {
-    return measurement{wrap(z[0] - zhat[0])};
-  }
-};
-
-template <class Filter>
-void check_heading_across_the_seam(Filter filter) {
-  // Prior at π − 0.05 with σ = 0.1: sigma points straddle ±π. The measurement −π + 0.05 is
-  // 0.1 away across the seam; with R = P the posterior is the midpoint, π (≡ −π).
-  constexpr double seam_tol = 1e-12;  // one step of exact algebra on numbers of order π
-  REQUIRE(filter.predict(1.0));
-  const auto result = filter.update(heading_measurement{}, kf::vector<1>{-std::numbers::pi + 0.05});
-  REQUIRE(result);
-  CHECK(near(result.innovation[0], 0.1, seam_tol, 0));
-  const double expected_var = 1.0 / (1.0 / (0.1 * 0.1 + 0.01 * 0.01) + 1.0 / (0.1 * 0.1));
-  const double expected_x = wrap(
-      std::numbers::pi - 0.05 + (0.1 * 0.1 + 0.01 * 0.01) / (0.1 * 0.1 + 0.01 * 0.01 + 0.01) * 0.1);
-  CHECK(near(wrap(filter.x()[0] - expected_x), 0.0, seam_tol, 0));
-  CHECK(near(filter.P()(0, 0), expected_var, 0, seam_tol));
-}
-
-}  // namespace
-
-TEST_CASE("the unscented filters use the model's boxplus/boxminus and residual") {
-  const kf::vector<1> x0{std::numbers::pi - 0.05};
-  const kf::matrix<1, 1> P0{0.1 * 0.1};
-  SUBCASE("ukf") { check_heading_across_the_seam(kf::ukf{heading_process{}, x0, P0}); }
-  SUBCASE("sr_ukf") { check_heading_across_the_seam(kf::sr_ukf{heading_process{}, x0, P0}); }
-  SUBCASE("sr_ukf, cubature") {
-    check_heading_across_the_seam(kf::sr_ukf{heading_process{}, x0, P0, kf::spherical_cubature{}});
-  }
-}
-
-// ---------------------------------------------------------------------------------------------
-// Bad input and rejected steps.
-
-TEST_CASE_TEMPLATE("the unscented filters reject bad input with x and P bitwise unchanged", Filter,
-                   kf::ukf<linear_process<2>>, kf::sr_ukf<linear_process<2>>) {
-  linear_process<2> process;
-  Filter filter{process, kf::vector<2>{1, 2}, kf::matrix<2, 2>{{1.0, 0.2}, {0.2, 0.5}}};
-  const kf::vector<2> x_before = filter.x();
-  const kf::matrix<2, 2> P_before = filter.P();
-  const auto unchanged = [&] {
-    return bitwise_equal(filter.x(), x_before) && bitwise_equal(filter.P(), P_before);
-  };
-  CHECK(filter.predict(0.0).status == kf::status::invalid_time_step);
-  CHECK(filter.predict(std::nan("")).status == kf::status::invalid_time_step);
-  CHECK(unchanged());
-  linear_measurement<2, 1> m;
-  m.Hm << 1, 0;
-  CHECK(filter.update(m, kf::vector<1>{std::nan("")}).status == kf::status::non_finite_input);
-  CHECK(unchanged());
-  m.Rm(0, 0) = -1;
-  CHECK(filter.update(m, kf::vector<1>{0.5}).status == kf::status::not_positive_definite);
-  CHECK(unchanged());
-  m.Rm(0, 0) = 1;
-  process.Qd(0, 0) = std::nan("");
-  filter.model() = process;
-  CHECK(filter.predict(1.0).status == kf::status::non_finite_model);
-  CHECK(unchanged());
-  process.Qd(0, 0) = -1;
-  filter.model() = process;
-  CHECK(filter.predict(1.0).status == kf::status::not_positive_definite);
-  CHECK(unchanged());
-}
-
-TEST_CASE("float models run through the unscented filters") {
-  // Single precision: ε ≈ 1.2e-7; one predict and update of a 3-state model.
-  constexpr double float_rel_tol = 1e-5;
-  linear_process<3, float> process;
-  process.A(0, 1) = 0.1f;
-  linear_measurement<3, 1, float> m;
-  m.Hm << 1, 0, 0;
-  const kf::vector<3, float> x0{0.1f, 0.2f, 0.3f};
-  const kf::matrix<3, 3, float> P0 = kf::matrix<3, 3, float>::Identity();
-  kf::ukf a{process, x0, P0};
-  kf::sr_ukf b{process, x0, P0};
-  kf::sr_ukf c{process, x0, P0, kf::filter_options{}, kf::sr_update_form::downdate};
-  REQUIRE(a.predict(1.0f));
-  REQUIRE(b.predict(1.0f));
-  REQUIRE(c.predict(1.0f));
-  REQUIRE(a.update(m, kf::vector<1, float>{0.5f}));
-  REQUIRE(b.update(m, kf::vector<1, float>{0.5f}));
-  REQUIRE(c.update(m, kf::vector<1, float>{0.5f}));
-  CHECK(near(a.P().cast<double>(), b.P().cast<double>(), 0, float_rel_tol));
-  CHECK(near(a.P().cast<double>(), c.P().cast<double>(), 0, float_rel_tol));
-  CHECK(near(a.x().cast<double>(), b.x().cast<double>(), 0, float_rel_tol));
-}
-
-// A scheme whose non-centre covariance weights are negative: a valid unscented transform for the
-// conventional UKF (its sums take any sign), but one whose square roots do not exist. kf::sr_ukf
-// and its unscented RTS smoother share one implementation of the square-root sigma-point steps
-// (kf/detail/sigma_square_root.hpp): the filter refuses the scheme at construction, naming it,
-// so no smoother can be built over one it would have had to round to zero.
-struct negative_outer_weights {
-  template <int N>
-  static constexpr int count = 2 * N + 1;
-  void validate(int) const {}
-  template <int N, class Scalar = double>
-  kf::sigma_weights<N, 2 * N + 1, Scalar> weights() const {
-    kf::sigma_weights<N, 2 * N + 1, Scalar> w;
-    // Wm sums to 1 and 2 γ² Wcᵢ = 1 fails on purpose only in sign: Wcᵢ = −1/(2N), γ² = N.
-    w.Wm.setConstant(Scalar(1) / Scalar(2 * N));
-    w.Wm[0] = 0;
-    w.Wc.setConstant(-Scalar(1) / Scalar(2 * N));
-    w.Wc[0] = 2;
-    w.gamma = std::sqrt(Scalar(N));
-    return w;
-  }
-};
-
-TEST_CASE("sr_ukf refuses a scheme with a negative non-centre covariance weight, naming it") {
-  const linear_process<2> process;
-  const kf::vector<2> x0 = kf::vector<2>::Zero();
-  const kf::matrix<2, 2> P0 = kf::matrix<2, 2>::Identity();
-  std::string message;
-  try {
-    kf::sr_ukf filter{process, x0, P0, negative_outer_weights{}};
-  } catch (const std::invalid_argument& e) {
-    message = e.what();
-  }
-  CHECK(message.starts_with("kf::sr_ukf: the scheme's covariance weights Wc must be non-negative"));
-  // The conventional UKF takes it: its covariance sums need no square roots.
-  CHECK_NOTHROW(kf::ukf{process, x0, P0, negative_outer_weights{}});
-}

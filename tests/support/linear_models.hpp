@@ -42,6 +42,14 @@ matrix<Rows, Cols> random_matrix(random_generator& rng) {
   return m;
 }
 
+/// A random symmetric positive definite matrix, B Bᵀ / N + I with B standard normal: its
+/// eigenvalues lie in [1, ~5], so it is well-conditioned at every size.
+template <int N>
+matrix<N, N> random_spd(random_generator& rng) {
+  const matrix<N, N> B = random_matrix<N, N>(rng);
+  return B * B.transpose() / N + matrix<N, N>::Identity();
+}
+
 /// A random stable system: A with spectral norm 0.95 (so the covariance stays bounded over the
 /// run), Q and R well-conditioned SPD, H dense; with the lower Cholesky factors of Q and R that
 /// simulate its noise.
@@ -71,7 +79,8 @@ struct exact_kalman_filter {
 
 // The members are defined out of the classes, so that `extern template` below keeps every test
 // file from compiling them again: Eigen's SVD, LU and Cholesky are among the slowest templates a
-// compiler meets, and the sizes the tests share are compiled once, in support/linear_models.cpp.
+// compiler meets, and the sizes the tests share are compiled once, in support/linear_models.cpp and
+// linear_models_large.cpp.
 
 #ifndef KF_TESTING_HEAP_ACCOUNTING
 /// The largest singular value of a square matrix (compiled once, in support/linear_models.cpp).
