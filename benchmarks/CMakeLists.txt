@@ -14,8 +14,9 @@ foreach(source ${bench_sources})
     continue()
   endif()
   add_executable(${name} ${source})
-  if(name STREQUAL "linear_bench")  # one translation unit per filter, built in parallel
-    target_sources(${name} PRIVATE linear/ekf.cpp linear/ukf.cpp linear/sr_ekf.cpp linear/sr_ukf.cpp)
+  if(name STREQUAL "linear_bench")  # one translation unit per filter (sr_ukf: two), in parallel
+    target_sources(${name} PRIVATE linear/ekf.cpp linear/ukf.cpp linear/sr_ekf.cpp linear/sr_ukf.cpp
+                                   linear/sr_ukf_large.cpp)
     target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   endif()
   target_link_libraries(${name} PRIVATE kf::kf kf_warnings benchmark::benchmark benchmark::benchmark_main)

@@ -6,7 +6,8 @@
 //   linear_predict/<filter>/<N>, linear_update/<filter>/<N>, sandwich/{eigen,kf}/<N>
 // and peak/fma, the machine's measured double-precision multiply-add rate (the flop-count floors
 // of docs/benchmarks.md divide by it). The filters' benchmarks are in linear/<filter>.cpp, one
-// translation unit each (they compile in parallel), on the systems of linear/system.hpp.
+// translation unit each (sr_ukf's two: sr_ukf_large.cpp), which compile in parallel, on the
+// systems of linear/system.hpp.
 #include <benchmark/benchmark.h>
 
 #include "kf/detail/checks.hpp"

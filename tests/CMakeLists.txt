@@ -23,7 +23,7 @@ function(kf_add_test name)
 endfunction()
 
 # One executable per area: <area>_test.cpp. Each is a translation unit of Eigen templates, costly
-# to compile on two cores, so areas are few and each instantiates what it tests.
+# to compile on two cores, so each instantiates what it tests.
 file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 list(REMOVE_ITEM test_sources ${CMAKE_CURRENT_SOURCE_DIR}/hydrofoil_test.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/soak_test.cpp ${CMAKE_CURRENT_SOURCE_DIR}/gnss_ins_test.cpp
@@ -33,12 +33,18 @@ foreach(source ${test_sources})
   kf_add_test(${name} ${source})
 endforeach()
 
+# An area whose filters run at several sizes or in both scalars is one executable of several
+# units, <area>_<part>.cpp beside <area>_test.cpp: g++'s compile time grows faster than linearly
+# with the Eigen types one unit instantiates (filters_exact_test's four sizes in one unit took
+# twice as long as in three), and the units build in parallel. clang++'s time does not, so
+# the sanitizer preset joins each area's units again (CMAKE_UNITY_BUILD; docs/building.md).
+target_sources(filters_exact_test PRIVATE filters_exact_n6.cpp filters_exact_n13.cpp)
+target_sources(unscented_test PRIVATE unscented_stacked.cpp unscented_sr_ukf.cpp
+                                      unscented_robustness.cpp)
 # The bad-input matrix test compares its outcomes with the tables of docs/robustness.md; its float
-# table is a second translation unit, so that the two compile in parallel.
-if(TARGET filters_robustness_test)
-  target_sources(filters_robustness_test PRIVATE filters_robustness_float.cpp)
-  target_compile_definitions(filters_robustness_test PRIVATE KF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-endif()
+# table is a second unit.
+target_sources(filters_robustness_test PRIVATE filters_robustness_float.cpp)
+target_compile_definitions(filters_robustness_test PRIVATE KF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # kf/consistency.hpp needs Boost.Math's headers; kf::kf itself does not depend on Boost, so only
 # the tests that use the analysis tools link it.
@@ -69,11 +75,12 @@ endif()
 # sanitizer preset does not build it (KF_BUILD_SOAK=OFF): a tenth of an hour said little about a
 # long run and cost CI two minutes. What it alone ran under the sanitizers was the hydrofoil's
 # float model; the filters in float stay sanitized in filters_consistency_test and
-# unscented_robustness_test.
+# unscented_test (unscented_robustness.cpp).
 if(KF_BUILD_SOAK
    AND TARGET kf_hydrofoil
    AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/soak_test.cpp)
-  add_executable(soak_test soak_test.cpp)
+  # Two units (the filters in double; in float), which build in parallel: support/soak.hpp.
+  add_executable(soak_test soak_test.cpp soak_float.cpp)
   target_link_libraries(soak_test PRIVATE kf_test_main kf_hydrofoil)
   target_compile_definitions(
     soak_test PRIVATE KF_SOAK_DEFAULT_HOURS=$<IF:$<CONFIG:Release,RelWithDebInfo,MinSizeRel>,2,0.1>)

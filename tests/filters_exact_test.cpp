@@ -18,7 +18,7 @@ TEST_CASE_TEMPLATE(
     Variant, KF_ALL_VARIANTS) {
   SUBCASE("N = 1, M = 1") { check_equals_exact_kalman_filter<1, 1, Variant>(11); }
   SUBCASE("N = 2, M = 1") { check_equals_exact_kalman_filter<2, 1, Variant>(12); }
-  // N = 6 and N = 13 are filters_exact_n6_test.cpp and filters_exact_n13_test.cpp: one size of
+  // N = 6 and N = 13 are filters_exact_n6.cpp and filters_exact_n13.cpp: one size of
   // every filter per translation unit, since g++'s time grows faster than linearly with the
   // Eigen types a unit instantiates (docs/building.md).
 }

@@ -3,9 +3,9 @@
 // are drawn from, their weights are the documented ones, bad parameters are refused by name, the
 // unscented transform beats linearisation on the polar map, and the rank-one Cholesky update is
 // exact and fails cleanly.
-// The unscented tests are four translation units (unscented_test, unscented_stacked_test,
-// sr_ukf_test, unscented_robustness_test), each instantiating the filters at few sizes: g++'s
-// compile time grows faster than linearly with the Eigen types one unit instantiates
+// unscented_test is four translation units (unscented_test.cpp, unscented_stacked.cpp,
+// unscented_sr_ukf.cpp, unscented_robustness.cpp), each instantiating the filters at few sizes:
+// g++'s compile time grows faster than linearly with the Eigen types one unit instantiates
 // (docs/building.md measures it).
 #include <cmath>
 #include <kf/sigma_points.hpp>

@@ -109,10 +109,9 @@ class ukf : public detail::filter_shell<ukf<Process, Scheme>> {
     // as not_positive_definite.
     if (const double min_ratio = detail::min_innovation_rcond<scalar>(this->options_);
         min_ratio > 0) {
-      const auto prior = this->P();
       for (int i = 0; i < N; ++i)
         if (P(i, i) > scalar(0) &&
-            !(static_cast<double>(P(i, i)) >= min_ratio * static_cast<double>(prior(i, i))))
+            !(static_cast<double>(P(i, i)) >= min_ratio * static_cast<double>(this->P()(i, i))))
           return status::ill_conditioned;
     }
     dx = K * result.innovation;

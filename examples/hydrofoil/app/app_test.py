@@ -458,9 +458,49 @@ def resume(app, tmp):
           "the resumed summary differs from the whole campaign's beyond its wall times")
 
 
+def resume_shard(app, tmp):
+    """A shard interrupted after some runs keeps them too, and --resume writes the shard.json (and
+    time series) of the shard that was not interrupted."""
+    args = ["--scenario", "fast", "--filter", "article,ekf", "--runs", "6", "--threads", "1",
+            "--shard", "1/2"]
+    whole = os.path.join(tmp, "shard-whole")
+    rc, _, err = run(app, args + ["--out", whole])
+    check(rc == 0, "the whole shard: exit %d %r" % (rc, err))
+    target = os.path.join(tmp, "shard-resumed")
+    rc, err = interrupt_after_runs(app, args + ["--out", target], 2)
+    check(rc == 130 and "of shard 1/2 finished" in err and "--resume " + target in err
+          and "continues the shard" in err,
+          "interrupted shard: exit %d, stderr %r" % (rc, err[-400:]))
+    kept = [n for n in os.listdir(tmp) if n.startswith(".shard-resumed.staging.")]
+    check(len(kept) == 1 and not os.path.exists(target), "kept %s" % sorted(os.listdir(tmp)))
+    journal = read(os.path.join(tmp, kept[0], "journal.jsonl")).splitlines()
+    check(len(journal) >= 3 and json.loads(journal[0])["shard"] == {"index": 1, "count": 2},
+          "the shard's journal: %r" % journal[:1])
+    rc, out, err = run(app, ["--resume", target])
+    check(rc == 0 and "of shard 1/2 from" in err and "shard 1/2" in out,
+          "--resume of a shard: exit %d, stdout %r, stderr %r" % (rc, out[-300:], err[-300:]))
+    check(sorted(os.listdir(target)) == sorted(os.listdir(whole)),
+          "resumed shard files %s, whole %s" % (sorted(os.listdir(target)), sorted(os.listdir(whole))))
+    check(not [n for n in os.listdir(tmp) if n.startswith(".shard-resumed.")], "staging left")
+    for f in os.listdir(whole):
+        if f.endswith(".csv"):
+            check(read(os.path.join(target, f), "rb") == read(os.path.join(whole, f), "rb"),
+                  "resumed shard: %s differs from the whole shard's" % f)
+    a = json.loads(read(os.path.join(whole, "shard.json")))
+    b = json.loads(read(os.path.join(target, "shard.json")))
+    for key in ("options", "shard", "jobs", "timeseries"):
+        check(key in a and a.get(key) == b.get(key),
+              "the resumed shard's %s differs from the whole shard's" % key)
+    # Every record the same but its wall time (the journaled runs keep the one they had).
+    strip = lambda records: [{k: v for k, v in r.items() if k != "wall_s"} for r in records]
+    check(len(a["records"]) == 6 and strip(a["records"]) == strip(b["records"]),
+          "the resumed shard's records differ from the whole shard's beyond their wall times")
+
+
 def shards(app):
     with tempfile.TemporaryDirectory() as tmp:
         resume(app, tmp)
+        resume_shard(app, tmp)
         fast = ["--scenario", "fast", "--filter", "article,ekf", "--runs", "4"]
         single, dirs = campaign(app, tmp, "fast", fast, 3, [2, 1, 2])
         campaign(app, tmp, "sweep", ["--sweep", "--filter", "ekf"], 4, [1, 2, 1, 1])

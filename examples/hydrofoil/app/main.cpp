@@ -164,20 +164,31 @@ void write_results(kf_examples::result_folder& out, const app_options& o,
   print_written(out, written, summary["wall_time_s"].get<double>());
 }
 
-/// --shard i/n: runs this shard's jobs and writes the time series of the runs 0 among them and
-/// shard.json (last).
-int run_shard(const app_options& o, const std::vector<case_spec>& cases, const std::string& command,
-              std::chrono::steady_clock::time_point start) {
+/// --shard i/n: runs `jobs` (this shard's, but those of `journaled`, which are in `records` and
+/// the journal already) with each finished run in `journal`, then writes the time series of the
+/// runs 0 among them and shard.json (last) with every run of the shard. Interrupted with finished
+/// runs in the journal, it keeps the staging folder and says how to resume (exit 130).
+int run_shard(kf_examples::result_folder& out, journal_writer& journal, const app_options& o,
+              const std::vector<case_spec>& cases, const std::vector<job>& jobs,
+              run_records records, const std::set<std::pair<std::size_t, int>>& journaled,
+              const std::string& command, std::chrono::steady_clock::time_point start) {
   const shard_spec shard = *o.shard;
-  kf_examples::result_folder out(o.out, o.force);
-  stop_on_signals();
-
-  const std::vector<job> jobs = shard_jobs(cases, shard);
-  run_records records(cases);
-  {
+  const std::vector<job> mine = shard_jobs(cases, shard);
+  try {
     progress_bar bar("kf-hydrofoil shard " + name(shard), static_cast<int>(jobs.size()));
-    records = run_jobs(
-        cases, jobs, o.threads, [&] { bar.tick(); }, stop_requested);
+    run_jobs_into(
+        records, cases, jobs, o.threads, [&] { bar.tick(); }, stop_requested,
+        [&](const job& jb, const run_summary& s) {
+          if (!journaled.contains({jb.c, jb.i})) journal.append(cases[jb.c], jb, s);
+        });
+  } catch (const interrupted&) {
+    if (journal.count() == 0) throw;
+    out.keep();
+    std::cerr << "kf-hydrofoil: interrupted; " << journal.count() << " of " << mine.size()
+              << " runs of shard " << name(shard) << " finished and are kept in "
+              << out.staging().string() << "; kf-hydrofoil --resume " << o.out.string()
+              << " continues the shard\n";
+    return 130;
   }
 
   std::vector<std::string> written;
@@ -192,12 +203,13 @@ int run_shard(const app_options& o, const std::vector<case_spec>& cases, const s
     }
   }
   std::vector<nlohmann::ordered_json> lines;
-  lines.reserve(jobs.size());
-  for (const job& jb : jobs)
+  lines.reserve(mine.size());
+  for (const job& jb : mine)
     lines.push_back(
         shard_record(cases[jb.c], jb, records.summaries[jb.c][static_cast<std::size_t>(jb.i)]));
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::filesystem::remove(out.path(journal_file_name));  // the runs' journal is not a result
   write_shard_file(out.path(shard_file_name),
                    shard_header(shard, canonical_args(o), o.threads, command,
                                 all_jobs(cases).size(), timeseries, wall, records_checksum(lines)),
@@ -206,7 +218,7 @@ int run_shard(const app_options& o, const std::vector<case_spec>& cases, const s
   out.commit();
 
   std::cout << "kf-hydrofoil: shard " << name(shard) << " of " << describe(o) << "\n"
-            << "ran " << jobs.size() << " of " << all_jobs(cases).size() << " runs; combine the "
+            << "ran " << mine.size() << " of " << all_jobs(cases).size() << " runs; combine the "
             << shard.count << " shard folders with kf-hydrofoil merge DIR... --out DIR\n";
   print_written(out, written, wall);
   return 0;
@@ -248,8 +260,9 @@ int run_campaign(kf_examples::result_folder& out, journal_writer& journal, const
   return 0;
 }
 
-/// --resume DIR: the interrupted campaign of DIR, from its journal: its finished runs, the runs 0
-/// again (their time series were in memory only; a run is a function of its seed), then the rest.
+/// --resume DIR: the interrupted campaign (or shard) of DIR, from its journal: its finished runs,
+/// the runs 0 again (their time series were in memory only; a run is a function of its seed), then
+/// the rest.
 int run_resume(const resume_options& r, const std::string& command,
                std::chrono::steady_clock::time_point start) {
   const std::vector<std::filesystem::path> kept =
@@ -273,6 +286,7 @@ int run_resume(const resume_options& r, const std::string& command,
   o.out = r.out;
   o.budget = jc.header.budget;
   o.force = jc.header.force;
+  o.shard = jc.header.shard;
   const std::vector<case_spec> cases = build_cases(o);
   const auto runs = journal_runs(jc, cases, journal_path.string());
 
@@ -287,13 +301,17 @@ int run_resume(const resume_options& r, const std::string& command,
     known.push_back(shard_record(cases[jb.c], jb, s));
   }
   std::vector<job> jobs;
-  for (const job& jb : all_jobs(cases))
+  for (const job& jb : o.shard ? shard_jobs(cases, *o.shard) : all_jobs(cases))
     if ((jb.i == 0 && !o.sweep) || !journaled.contains({jb.c, jb.i})) jobs.push_back(jb);
   // The journal again, whole: the verified runs (a torn last line gone), then the new ones.
   journal_writer journal(journal_path, jc.header, known);
-  std::cerr << "kf-hydrofoil: resuming " << runs.size() << " finished runs of "
-            << all_jobs(cases).size() << " from " << journal_path.string()
+  const std::size_t total = o.shard ? shard_jobs(cases, *o.shard).size() : all_jobs(cases).size();
+  std::cerr << "kf-hydrofoil: resuming " << runs.size() << " finished runs of " << total
+            << (o.shard ? " of shard " + name(*o.shard) : std::string()) << " from "
+            << journal_path.string()
             << (jc.dropped_torn_line ? " (its torn last line dropped)" : "") << '\n';
+  if (o.shard)
+    return run_shard(out, journal, o, cases, jobs, std::move(records), journaled, command, start);
   return run_campaign(out, journal, o, cases, jobs, std::move(records), journaled, command, start,
                       "kf-hydrofoil: " + describe(o) + "; resumed with " +
                           std::to_string(runs.size()) + " of " +
@@ -345,13 +363,16 @@ int run(int argc, char** argv) {
     throw usage_error("--shard " + name(*o.shard) + ": this Monte Carlo has " +
                       std::to_string(total) + (total == 1 ? " run" : " runs") + ", so at most " +
                       std::to_string(total) + (total == 1 ? " shard" : " shards"));
-  if (o.shard) return run_shard(o, cases, command, start);
 
   // Checks the folder and stages it before the long computation.
   kf_examples::result_folder out(o.out, o.force);
   stop_on_signals();
-  journal_writer journal(out.path(journal_file_name), {canonical_args(o), o.budget, o.force});
+  journal_writer journal(out.path(journal_file_name),
+                         {canonical_args(o), o.budget, o.force, o.shard});
   run_records records(cases);
+  if (o.shard)
+    return run_shard(out, journal, o, cases, shard_jobs(cases, *o.shard), std::move(records), {},
+                     command, start);
   return run_campaign(out, journal, o, cases, all_jobs(cases), std::move(records), {}, command,
                       start, "kf-hydrofoil: " + describe(o));
 }

@@ -7,12 +7,15 @@
 // runs only what is missing and combines all runs in run order: the same summary, bit for bit, as
 // the campaign that was not interrupted. A journal from another build or with a damaged line is
 // refused; a torn last line (the process killed while writing it) is dropped, its run done again.
+// A shard (`--shard i/n`) keeps its journal the same way, and `--resume` finishes that shard: the
+// same shard.json records as the shard that was not interrupted.
 #pragma once
 
 #include <cstddef>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -30,8 +33,8 @@ namespace hydrofoil {
 /// The journal's name in the staging folder; it is removed before the folder is committed.
 inline constexpr const char* journal_file_name = "journal.jsonl";
 
-/// The layout of journal.jsonl; --resume accepts only its own.
-inline constexpr int journal_format = 1;
+/// The layout of journal.jsonl; --resume accepts only its own (2: the header names the shard).
+inline constexpr int journal_format = 2;
 
 /// What a journal's first line holds besides the build: the options that decide the numbers
 /// (canonical_args), and those of the run that do not but that the resumed run must repeat.
@@ -39,6 +42,7 @@ struct journal_header {
   std::vector<std::string> options;
   bool budget = false;
   bool force = false;
+  std::optional<shard_spec> shard;  ///< the slice of the runs a shard's journal holds
 };
 
 /// Appends finished runs to a journal. Not thread-safe: run_jobs calls its `finished` callback
@@ -52,9 +56,12 @@ class journal_writer {
     const std::filesystem::path fresh = file.string() + ".new";
     {
       std::ofstream f(fresh, std::ios::trunc);
-      const nlohmann::ordered_json head = {{"app", "kf-hydrofoil"}, {"journal", journal_format},
-                                           {"build", build_id()},   {"options", h.options},
-                                           {"budget", h.budget},    {"force", h.force}};
+      nlohmann::ordered_json head = {{"app", "kf-hydrofoil"}, {"journal", journal_format},
+                                     {"build", build_id()},   {"options", h.options},
+                                     {"budget", h.budget},    {"force", h.force}};
+      head["shard"] =
+          h.shard ? nlohmann::ordered_json{{"index", h.shard->index}, {"count", h.shard->count}}
+                  : nlohmann::ordered_json(nullptr);
       f << head.dump() << '\n';
       for (const nlohmann::ordered_json& r : known) f << line_of(r) << '\n';
       f.flush();
@@ -124,6 +131,12 @@ inline journal_contents read_journal(const std::filesystem::path& file) {
     j.header.options = head.at("options").get<std::vector<std::string>>();
     j.header.budget = head.at("budget").get<bool>();
     j.header.force = head.at("force").get<bool>();
+    if (const nlohmann::json& sh = head.at("shard"); !sh.is_null()) {
+      const shard_spec spec{sh.at("index").get<int>(), sh.at("count").get<int>()};
+      if (!(spec.count >= 1 && spec.index >= 0 && spec.index < spec.count))
+        throw usage_error("--resume: " + shown + ":1: shard " + name(spec) + " is not a shard");
+      j.header.shard = spec;
+    }
   } catch (const nlohmann::json::exception& e) {
     throw usage_error("--resume: " + shown + ":1: not a journal header (" + e.what() + ")");
   }
@@ -165,12 +178,16 @@ inline journal_contents read_journal(const std::filesystem::path& file) {
 }
 
 /// The records of a journal decoded against the campaign's cases: each must be a run of the
-/// campaign (case, run and seed), none twice, every value finite. Returns (job, summary) pairs.
+/// campaign (case, run and seed) and, in a shard's journal, of that shard; none twice, every value
+/// finite. Returns (job, summary) pairs.
 inline std::vector<std::pair<job, run_summary>> journal_runs(const journal_contents& j,
                                                              const std::vector<case_spec>& cases,
                                                              const std::string& shown) {
   std::vector<std::pair<job, run_summary>> runs;
   std::set<std::pair<std::size_t, int>> seen;
+  std::set<std::pair<std::size_t, int>> in_shard;
+  if (j.header.shard)
+    for (const job& jb : shard_jobs(cases, *j.header.shard)) in_shard.emplace(jb.c, jb.i);
   for (std::size_t k = 0; k < j.records.size(); ++k) {
     const nlohmann::json& r = j.records[k];
     const std::string where = "--resume: " + shown + ": record " + std::to_string(k + 1);
@@ -181,6 +198,8 @@ inline std::vector<std::pair<job, run_summary>> journal_runs(const journal_conte
           r.at("seed").get<std::uint64_t>() !=
               cases[c].options.seed + static_cast<std::uint64_t>(i))
         throw usage_error(where + " is not a run of this campaign");
+      if (j.header.shard && !in_shard.contains({c, i}))
+        throw usage_error(where + " is not a run of shard " + name(*j.header.shard));
       if (!seen.emplace(c, i).second) throw usage_error(where + " repeats a run");
       const job jb{c, i};
       run_summary s = read_record(r);

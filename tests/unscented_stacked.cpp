@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: MIT
 // Every unscented update draws fresh sigma points: two updates in a row equal one update with the
 // stacked measurement, in kf::ukf (both schemes) and kf::sr_ukf (both array forms).
-// The unscented tests are four translation units (unscented_test, unscented_stacked_test,
-// sr_ukf_test, unscented_robustness_test), each instantiating the filters at few sizes: g++'s
-// compile time grows faster than linearly with the Eigen types one unit instantiates
+// unscented_test is four translation units (unscented_test.cpp, unscented_stacked.cpp,
+// unscented_sr_ukf.cpp, unscented_robustness.cpp), each instantiating the filters at few sizes:
+// g++'s compile time grows faster than linearly with the Eigen types one unit instantiates
 // (docs/building.md measures it).
 #include <cmath>
 #include <kf/sigma_points.hpp>

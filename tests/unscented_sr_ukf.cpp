@@ -2,9 +2,9 @@
 // The square-root UKF equals the UKF and the exact Kalman filter on a random linear-Gaussian
 // model, stays exact on Dyer–McReynolds in its array forms, leaves x and S bitwise alone when a
 // downdate fails, and (with kf::ukf) uses the model's boxplus, boxminus and residual.
-// The unscented tests are four translation units (unscented_test, unscented_stacked_test,
-// sr_ukf_test, unscented_robustness_test), each instantiating the filters at few sizes: g++'s
-// compile time grows faster than linearly with the Eigen types one unit instantiates
+// unscented_test is four translation units (unscented_test.cpp, unscented_stacked.cpp,
+// unscented_sr_ukf.cpp, unscented_robustness.cpp), each instantiating the filters at few sizes:
+// g++'s compile time grows faster than linearly with the Eigen types one unit instantiates
 // (docs/building.md measures it).
 #include <cmath>
 #include <kf/sigma_points.hpp>

@@ -2,9 +2,9 @@
 // The unscented filters on bad input and in float: every rejected step leaves x and P bitwise
 // unchanged, float models run and agree with double, and a scheme whose non-centre covariance
 // weight is negative is refused by kf::sr_ukf, naming it.
-// The unscented tests are four translation units (unscented_test, unscented_stacked_test,
-// sr_ukf_test, unscented_robustness_test), each instantiating the filters at few sizes: g++'s
-// compile time grows faster than linearly with the Eigen types one unit instantiates
+// unscented_test is four translation units (unscented_test.cpp, unscented_stacked.cpp,
+// unscented_sr_ukf.cpp, unscented_robustness.cpp), each instantiating the filters at few sizes:
+// g++'s compile time grows faster than linearly with the Eigen types one unit instantiates
 // (docs/building.md measures it).
 #include <cmath>
 #include <kf/sigma_points.hpp>
