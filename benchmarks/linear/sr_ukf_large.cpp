@@ -2,7 +2,6 @@
 // linear_bench: kf::sr_ukf's predict and update at N = 13 and 30 (linear/system.hpp); N = 2 and 6
 // are in sr_ukf.cpp, which says why the sizes are split.
 #include "kf/sr_ukf.hpp"
-
 #include "linear/system.hpp"
 
 namespace {

@@ -40,7 +40,6 @@
 #include "kf/sr_ukf.hpp"
 #include "kf/ukf.hpp"
 
-
 #ifndef KF_SOAK_DEFAULT_HOURS
 #define KF_SOAK_DEFAULT_HOURS 2
 #endif
@@ -282,8 +281,8 @@ struct double_soak {
 /// The physical ceiling of each sigma at time t (every epoch): measured states the fix's own
 /// sigma (a posterior is never worse than the measurement alone), Wiener biases sqrt(P0 + q t),
 /// trim and vertical velocity twice their P0 sigma; the constants are checked for monotonicity.
-inline state physical_ceiling(const state& sigma0, const sensor_table& table, const kf::matrix<5, 5>& R,
-                       double t) {
+inline state physical_ceiling(const state& sigma0, const sensor_table& table,
+                              const kf::matrix<5, 5>& R, double t) {
   state c = state::Constant(inf);
   c[ix::vN] = std::sqrt(R(0, 0));
   c[ix::vE] = std::sqrt(R(1, 1));

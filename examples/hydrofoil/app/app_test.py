@@ -473,6 +473,8 @@ def resume_shard(app, tmp):
           "interrupted shard: exit %d, stderr %r" % (rc, err[-400:]))
     kept = [n for n in os.listdir(tmp) if n.startswith(".shard-resumed.staging.")]
     check(len(kept) == 1 and not os.path.exists(target), "kept %s" % sorted(os.listdir(tmp)))
+    if len(kept) != 1:
+        return
     journal = read(os.path.join(tmp, kept[0], "journal.jsonl")).splitlines()
     check(len(journal) >= 3 and json.loads(journal[0])["shard"] == {"index": 1, "count": 2},
           "the shard's journal: %r" % journal[:1])
