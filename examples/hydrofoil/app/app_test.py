@@ -412,6 +412,19 @@ def interrupt_after_runs(app, args, runs_done):
     return p.returncode, seen + rest
 
 
+def check_resumed_like_whole(tmp, target, whole, label):
+    """The folder a --resume committed holds the files of the uninterrupted run `whole`, its time
+    series byte for byte, and no staging folder of `target` is left."""
+    check(sorted(os.listdir(target)) == sorted(os.listdir(whole)),
+          "%s: files %s, whole %s" % (label, sorted(os.listdir(target)), sorted(os.listdir(whole))))
+    staging = "." + os.path.basename(target) + "."
+    check(not [n for n in os.listdir(tmp) if n.startswith(staging)], "%s: staging left" % label)
+    for f in os.listdir(whole):
+        if f.endswith(".csv"):
+            check(read(os.path.join(target, f), "rb") == read(os.path.join(whole, f), "rb"),
+                  "%s: %s differs from the uninterrupted run's" % (label, f))
+
+
 def resume(app, tmp):
     """A campaign interrupted after some runs keeps them (a journal in its staging folder), and
     --resume finishes it with the summary of the campaign that was not interrupted."""
@@ -445,13 +458,7 @@ def resume(app, tmp):
     rc, out, err = run(app, ["--resume", target, "--threads", "2"])
     check(rc == 0 and "torn last line dropped" in err and "resumed with" in out,
           "--resume: exit %d, stdout %r, stderr %r" % (rc, out[-300:], err[-300:]))
-    check(sorted(os.listdir(target)) == sorted(os.listdir(whole)),
-          "resumed files %s, whole %s" % (sorted(os.listdir(target)), sorted(os.listdir(whole))))
-    check(not [n for n in os.listdir(tmp) if n.startswith(".resumed.")], "staging left")
-    for f in os.listdir(whole):
-        if f.endswith(".csv"):
-            check(read(os.path.join(target, f), "rb") == read(os.path.join(whole, f), "rb"),
-                  "resume: %s differs from the whole campaign's" % f)
+    check_resumed_like_whole(tmp, target, whole, "resume")
     a = json.loads(read(os.path.join(whole, "summary.json")))
     b = json.loads(read(os.path.join(target, "summary.json")))
     check(comparable(a) == comparable(b),
@@ -481,13 +488,7 @@ def resume_shard(app, tmp):
     rc, out, err = run(app, ["--resume", target])
     check(rc == 0 and "of shard 1/2 from" in err and "shard 1/2" in out,
           "--resume of a shard: exit %d, stdout %r, stderr %r" % (rc, out[-300:], err[-300:]))
-    check(sorted(os.listdir(target)) == sorted(os.listdir(whole)),
-          "resumed shard files %s, whole %s" % (sorted(os.listdir(target)), sorted(os.listdir(whole))))
-    check(not [n for n in os.listdir(tmp) if n.startswith(".shard-resumed.")], "staging left")
-    for f in os.listdir(whole):
-        if f.endswith(".csv"):
-            check(read(os.path.join(target, f), "rb") == read(os.path.join(whole, f), "rb"),
-                  "resumed shard: %s differs from the whole shard's" % f)
+    check_resumed_like_whole(tmp, target, whole, "resumed shard")
     a = json.loads(read(os.path.join(whole, "shard.json")))
     b = json.loads(read(os.path.join(target, "shard.json")))
     for key in ("options", "shard", "jobs", "timeseries"):
