@@ -3,6 +3,9 @@ cmake_minimum_required(VERSION 3.23)  # FILE_SET HEADERS; Debian 12 ships 3.25
 project(kf VERSION 0.1.0 DESCRIPTION "Header-only C++20 Kalman filters on Eigen" LANGUAGES CXX)
 
 option(KF_BUILD_TESTS "Build kf's tests" ${PROJECT_IS_TOP_LEVEL})
+option(KF_BUILD_LIBRARY_TESTS
+       "With KF_BUILD_TESTS: the library's own test areas too (off: only the apps' tests, the soak, compile-fail and consumers)"
+       ON)
 option(KF_BUILD_EXAMPLES "Build kf's examples (the hydrofoil app among them)" ${PROJECT_IS_TOP_LEVEL})
 option(KF_BUILD_BENCHMARKS "Build kf's benchmarks" ${PROJECT_IS_TOP_LEVEL})
 option(KF_INSTALL "Generate kf's install rules" ${PROJECT_IS_TOP_LEVEL})

@@ -3,16 +3,9 @@
 find_package(doctest 2.4 REQUIRED)
 include(doctest)
 
-# doctest's main, compiled once for every test executable, and the shared test systems
-# (support/linear_models*.cpp), compiled once as a static library: the linker takes its object only
-# into a test that uses one of its systems. That keeps it out of the heap-accounting tests, whose
-# Eigen is configured differently (support/heap_accounting.hpp): linked together, the linker would
-# keep one copy of Eigen's inline allocator, possibly the one without the allocation check.
-add_library(kf_test_systems STATIC support/linear_models.cpp support/linear_models_large.cpp)
-target_link_libraries(kf_test_systems PUBLIC kf::kf kf_warnings)
-target_include_directories(kf_test_systems PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+# doctest's main, compiled once for every test executable.
 add_library(kf_test_main OBJECT main.cpp)
-target_link_libraries(kf_test_main PUBLIC kf::kf doctest::doctest kf_warnings kf_test_systems)
+target_link_libraries(kf_test_main PUBLIC kf::kf doctest::doctest kf_warnings)
 target_include_directories(kf_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 
 # kf_add_test(<name> <sources>...): a doctest executable, one CTest entry per test case.
@@ -22,38 +15,60 @@ function(kf_add_test name)
   doctest_discover_tests(${name} TEST_PREFIX "${name}: " PROPERTIES LABELS unit)
 endfunction()
 
-# One executable per area: <area>_test.cpp. Each is a translation unit of Eigen templates, costly
-# to compile on two cores, so each instantiates what it tests.
-file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
-list(REMOVE_ITEM test_sources ${CMAKE_CURRENT_SOURCE_DIR}/hydrofoil_test.cpp
-     ${CMAKE_CURRENT_SOURCE_DIR}/soak_test.cpp ${CMAKE_CURRENT_SOURCE_DIR}/gnss_ins_test.cpp
-     ${CMAKE_CURRENT_SOURCE_DIR}/gnss_ins_data_test.cpp)
-foreach(source ${test_sources})
-  get_filename_component(name ${source} NAME_WE)
-  kf_add_test(${name} ${source})
-endforeach()
+# The library's own test areas, one executable per area: <area>_test.cpp. Each is a translation
+# unit of Eigen templates, costly to compile on two cores, so each instantiates what it tests.
+# KF_BUILD_LIBRARY_TESTS=OFF leaves them out (the `release-apps` preset: the README's
+# ./scripts/test runs them once, under the sanitizers, and builds the rest in Release).
+if(KF_BUILD_LIBRARY_TESTS)
+  # The shared test systems (support/linear_models*.cpp), compiled once as a static library: the
+  # linker takes its object only into a test that uses one of its systems. That keeps it out of
+  # the heap-accounting tests, whose Eigen is configured differently
+  # (support/heap_accounting.hpp): linked together, the linker would keep one copy of Eigen's
+  # inline allocator, possibly the one without the allocation check.
+  add_library(kf_test_systems STATIC support/linear_models.cpp support/linear_models_large.cpp)
+  target_link_libraries(kf_test_systems PUBLIC kf::kf kf_warnings)
+  target_include_directories(kf_test_systems PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 
-# An area whose filters run at several sizes or in both scalars is one executable of several
-# units, <area>_<part>.cpp beside <area>_test.cpp: g++'s compile time grows faster than linearly
-# with the Eigen types one unit instantiates (filters_exact_test's four sizes in one unit took
-# twice as long as in three), and the units build in parallel. clang++'s time does not, so
-# the sanitizer preset joins each area's units again (CMAKE_UNITY_BUILD; docs/building.md).
-target_sources(filters_exact_test PRIVATE filters_exact_n6.cpp filters_exact_n13.cpp)
-target_sources(unscented_test PRIVATE unscented_stacked.cpp unscented_sr_ukf.cpp
-                                      unscented_robustness.cpp)
-# The bad-input matrix test compares its outcomes with the tables of docs/robustness.md; its float
-# table is a second unit.
-target_sources(filters_robustness_test PRIVATE filters_robustness_float.cpp)
-target_compile_definitions(filters_robustness_test PRIVATE KF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+  list(REMOVE_ITEM test_sources ${CMAKE_CURRENT_SOURCE_DIR}/hydrofoil_test.cpp
+       ${CMAKE_CURRENT_SOURCE_DIR}/soak_test.cpp ${CMAKE_CURRENT_SOURCE_DIR}/gnss_ins_test.cpp
+       ${CMAKE_CURRENT_SOURCE_DIR}/gnss_ins_data_test.cpp ${CMAKE_CURRENT_SOURCE_DIR}/no_heap_test.cpp)
+  foreach(source ${test_sources})
+    get_filename_component(name ${source} NAME_WE)
+    kf_add_test(${name} ${source})
+    target_link_libraries(${name} PRIVATE kf_test_systems)
+  endforeach()
 
-# kf/consistency.hpp needs Boost.Math's headers; kf::kf itself does not depend on Boost, so only
-# the tests that use the analysis tools link it.
-find_package(Boost 1.74 REQUIRED)
-foreach(name analysis_test manifold_test)
-  if(TARGET ${name})
-    target_link_libraries(${name} PRIVATE Boost::headers)
-  endif()
-endforeach()
+  # An area whose filters run at several sizes or in both scalars is one executable of several
+  # units, <area>_<part>.cpp beside <area>_test.cpp: g++'s compile time grows faster than
+  # linearly with the Eigen types one unit instantiates (filters_exact_test's four sizes in one
+  # unit took twice as long as in three), and the units build in parallel. clang++'s time does
+  # not, so the sanitizer preset joins each area's units again (CMAKE_UNITY_BUILD;
+  # docs/building.md).
+  target_sources(filters_exact_test PRIVATE filters_exact_n6.cpp filters_exact_n13.cpp)
+  target_sources(unscented_test PRIVATE unscented_stacked.cpp unscented_sr_ukf.cpp
+                                        unscented_robustness.cpp)
+  # The bad-input matrix test compares its outcomes with the tables of docs/robustness.md; its
+  # float table is a second unit.
+  target_sources(filters_robustness_test PRIVATE filters_robustness_float.cpp)
+  target_compile_definitions(filters_robustness_test PRIVATE KF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+  # kf/consistency.hpp needs Boost.Math's headers; kf::kf itself does not depend on Boost, so
+  # only the tests that use the analysis tools link it.
+  find_package(Boost 1.74 REQUIRED)
+  foreach(name analysis_test manifold_test)
+    if(TARGET ${name})
+      target_link_libraries(${name} PRIVATE Boost::headers)
+    endif()
+  endforeach()
+endif()
+
+# No heap in predict and update is a claim about the code a user ships, so no_heap_test is built
+# with the optimised stage of ./scripts/test, not the sanitizer one (which, counting allocations
+# through ASan's allocator, checked nothing more and cost its largest unit but one).
+if(NOT CMAKE_BUILD_TYPE STREQUAL "Sanitize")
+  kf_add_test(no_heap_test no_heap_test.cpp)
+endif()
 
 # The hydrofoil model's tests need its headers (examples/hydrofoil), so they exist with the examples.
 if(TARGET kf_hydrofoil AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/hydrofoil_test.cpp)
