@@ -185,23 +185,33 @@ def fig_output(fast, fast_log, filt, key, out, dpi):
     wide = max(abs(e) for e in err) > lim
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(9.5, 7.6 if wide else 6.4), sharex=True,
                                       gridspec_kw=dict(height_ratios=(1, 1.5 if wide else 1)))
+    # Per window of w samples (ENVELOPE_WINDOWS over the run, a few pixels each; see the error
+    # panel below for why), σ is drawn as its largest value in the window: at 0.5 m/s the AoA's σ
+    # swings by a factor of five between the 1 Hz fixes, and drawn sample by sample its five
+    # curves were one band of ink. The reference filter's min-max band shows that swing; in
+    # cruise, where σ changes slowly, the largest value per window is the curve itself.
+    w = max(1, -(-len(t) // ENVELOPE_WINDOWS))
+    seconds = w * (t[-1] - t[0]) / (len(t) - 1)
     shade_manoeuvres(top, ref)
     for i, f in enumerate(FILTERS):
         ts = timeseries(fast, f)
         if ts is not None:  # the five usually coincide: wide pale first, then thinner dashes
-            top.semilogy(ts["t_s"], ts["%s_sigma_%s" % (col, unit)], color="C%d" % i,
-                         **SIGMA_STYLE[i], label="σ %s" % f)
+            tw, lo, hi = envelope(ts["t_s"], ts["%s_sigma_%s" % (col, unit)], w)
+            if f == filt:
+                top.fill_between(tw, lo, hi, color="C%d" % i, alpha=0.2, lw=0,
+                                 label="σ %s, min-max per %g s" % (f, seconds))
+            top.semilogy(tw, hi, color="C%d" % i, **SIGMA_STYLE[i], label="σ %s" % f)
     if fast_log:
         ts = timeseries(fast_log, filt)
         if ts is not None:
-            top.semilogy(ts["t_s"], ts["%s_sigma_%s" % (col, unit)], color="k", ls=":", lw=1.4,
-                         label="σ %s, with speed log" % filt)
+            top.semilogy(*envelope(ts["t_s"], ts["%s_sigma_%s" % (col, unit)], w)[0::2], color="k",
+                         ls=":", lw=1.4, label="σ %s, with speed log" % filt)
     top.axhline(REQ[key], color="r", lw=1.5, label="requirement %g %s" % (REQ[key], shown))
     top.axvline(CRUISE[0], color="0.4", lw=0.8, ls="--")
     top.axvline(CRUISE[1], color="0.4", lw=0.8, ls="--")
     top.set(ylabel="1σ [%s] (log)" % shown,
-            title="%s — %s: filter σ (FAST; dashed: cruise window)" % (label,
-                                                                     "angle of attack" if key == "aoa" else key))
+            title="%s — %s: filter σ, largest per %g s (FAST; dashed: cruise window)" % (
+                label, "angle of attack" if key == "aoa" else key, seconds))
     top.grid(alpha=0.3, which="both")
     # The height's σ spans less than a decade (0.05-0.18 m), where 1, 2, 5 times the powers of ten
     # left only 0.05 and 0.1 labelled: plain_log_ticks then labels 0.06, 0.07, … as well.
@@ -219,7 +229,6 @@ def fig_output(fast, fast_log, filt, key, out, dpi):
     # running mean or RMS), and its line over it only in the windows it can be read in, those
     # whose samples span less than a quarter of the cruise scale (all of cruise); σ is drawn as
     # its largest value in the window, the outer edge its band had anyway.
-    w = max(1, -(-len(t) // ENVELOPE_WINDOWS))
     tw, err_lo, err_hi = envelope(t, err, w)
     sig_hi = envelope(t, sig, w)[2]
     line = [e if err_hi[i // w] - err_lo[i // w] < lim / 2 else float("nan")
@@ -229,7 +238,7 @@ def fig_output(fast, fast_log, filt, key, out, dpi):
     bottom.plot(tw, [3 * s for s in sig_hi], color="C0", lw=0.6, ls="--", label="±3σ")
     bottom.plot(tw, [-3 * s for s in sig_hi], color="C0", lw=0.6, ls="--")
     bottom.fill_between(tw, err_lo, err_hi, color="k", alpha=0.3, lw=0,
-                        label="error, min-max per %g s" % (w * (t[-1] - t[0]) / (len(t) - 1)))
+                        label="error, min-max per %g s" % seconds)
     bottom.plot(t, line, color="k", lw=0.7, label="actual error (%s)" % filt)
     if wide:
         outer = 1.15 * max(max(abs(e) for e in err), 3 * max(sig))
