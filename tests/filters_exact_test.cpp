@@ -2,7 +2,9 @@
 // On linear-Gaussian systems every variant is the exact Kalman filter: random stable systems of
 // sizes 1 and 2 (6 and 13 in their own files), the README's template models (automatic
 // differentiation), and models with an input.
+#include <algorithm>
 #include <cmath>
+#include <kf/detail/products.hpp>
 #include <kf/kf.hpp>
 #include <limits>
 #include <numbers>
@@ -197,4 +199,179 @@ void check_uses_joint_linearization() {
 TEST_CASE("ekf and sr_ekf call a model's joint linearize instead of its f, F and Q") {
   SUBCASE("ekf") { check_uses_joint_linearization<kf::ekf<jointly_linearized>>(); }
   SUBCASE("sr_ekf") { check_uses_joint_linearization<kf::sr_ekf<jointly_linearized>>(); }
+}
+
+// ---------------------------------------------------------------------------------------------
+// kf::ekf's update evaluates the Joseph form multiplied out, P − K H P − (K H P)ᵀ + (K L)(K L)ᵀ
+// with L Lᵀ = S (detail/products.hpp), in O(N²M). It is the printed form
+// (I − K H) P (I − K H)ᵀ + K R Kᵀ for every K, and where a variance shrinks by more than a factor
+// of 100 the filter evaluates the printed form instead.
+
+namespace {
+
+using wide = long double;
+template <int R, int C>
+using wide_matrix = Eigen::Matrix<wide, R, C>;
+
+/// The printed Joseph form in long double: the reference both evaluations in double are held to.
+template <int N, int M>
+kf::matrix<N, N> printed_joseph(const kf::matrix<N, N>& P, const kf::matrix<N, M>& K,
+                                const kf::matrix<M, N>& H, const kf::matrix<M, M>& R) {
+  const wide_matrix<N, N> A =
+      wide_matrix<N, N>::Identity() - K.template cast<wide>() * H.template cast<wide>();
+  const wide_matrix<N, N> posterior =
+      A * P.template cast<wide>() * A.transpose() +
+      K.template cast<wide>() * R.template cast<wide>() * K.transpose().template cast<wide>();
+  return posterior.template cast<double>();
+}
+
+}  // namespace
+
+TEST_CASE(
+    "the Joseph form multiplied out is the printed Joseph form for any gain, optimal or not") {
+  constexpr int N = 13;
+  constexpr int M = 5;
+  kf::random_generator rng{2026};
+  for (int trial = 0; trial < 20; ++trial) {
+    CAPTURE(trial);
+    const kf::matrix<N, N> P = random_spd<N>(rng);
+    const kf::matrix<M, N> H = random_matrix<M, N>(rng);
+    const kf::matrix<M, M> R = random_spd<M>(rng);
+    const kf::matrix<M, M> S = H * P * H.transpose() + R;
+    const kf::matrix<M, M> L = S.llt().matrixL();  // Eigen's Cholesky, not kf's
+    const kf::matrix<N, M> optimal = P * H.transpose() * S.inverse();
+    // A random gain, and the optimal one disturbed by 10 %: the identity holds for every K.
+    for (const kf::matrix<N, M>& K :
+         {kf::matrix<N, M>(random_matrix<N, M>(rng)), optimal,
+          kf::matrix<N, M>(optimal +
+                           0.1 * optimal.norm() / std::sqrt(N * M) * random_matrix<N, M>(rng))}) {
+      const kf::matrix<N, N> expanded =
+          kf::detail::joseph_posterior(P, K, kf::matrix<M, N>(H * P), kf::matrix<N, M>(K * L));
+      // 1e-13: each entry is a sum of at most 2N + M = 31 products of terms no larger than the
+      // result's norm (P's eigenvalues lie in [1, 5], K's entries are of order 1), so its
+      // rounding is a few tens of ε ≈ 2e-16; ten times that.
+      CHECK(relative_distance(expanded, printed_joseph(P, K, H, R)) <= 1e-13);
+    }
+  }
+}
+
+TEST_CASE(
+    "a precise fix on a wide prior: kf::ekf keeps the posterior to rounding, where the "
+    "multiplied-out Joseph form alone keeps two digits") {
+  // Two positions known to 1e5 (variance 1e10), a velocity to 1, correlated; a fix of both
+  // positions with R = 1e-4: the posterior variances are 1e-4 of the fix, 1e-14 of the prior.
+  // Rounded at the prior's scale, ε·1e10 ≈ 2e-6, the multiplied-out form keeps two digits of
+  // them; the printed form, whose (I − K H) is of order 1e-14 there, keeps all.
+  using model = linear_process<3>;
+  const kf::matrix<3, 3> P0{{1e10, 2e9, 1e4}, {2e9, 1e10, -3e4}, {1e4, -3e4, 1}};
+  linear_measurement<3, 2> fix;
+  fix.Hm = kf::matrix<2, 3>{{1, 0, 0}, {0, 1, 0}};
+  fix.Rm = 1e-4 * kf::matrix<2, 2>::Identity();  // diagonal: the sequential update applies
+  // P⁺ = (P⁻¹ + Hᵀ R⁻¹ H)⁻¹, the information form, in long double.
+  const wide_matrix<3, 3> information =
+      P0.cast<wide>().inverse() +
+      fix.Hm.transpose().cast<wide>() * fix.Rm.cast<wide>().inverse() * fix.Hm.cast<wide>();
+  const kf::matrix<3, 3> expected = information.inverse().cast<double>();
+  // The error of each entry in units of the posterior's σᵢσⱼ.
+  const auto scaled_error = [&](const kf::matrix<3, 3>& P) {
+    double worst = 0;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        worst = std::max(
+            worst, std::abs(P(i, j) - expected(i, j)) / std::sqrt(expected(i, i) * expected(j, j)));
+    return worst;
+  };
+
+  SUBCASE("the multiplied-out form alone") {
+    const kf::matrix<2, 2> S = fix.Hm * P0 * fix.Hm.transpose() + fix.Rm;
+    const kf::matrix<3, 2> K = P0 * fix.Hm.transpose() * S.inverse();
+    const kf::matrix<2, 2> L = S.llt().matrixL();
+    const kf::matrix<3, 3> expanded =
+        kf::detail::joseph_posterior(P0, K, kf::matrix<2, 3>(fix.Hm * P0), kf::matrix<3, 2>(K * L));
+    MESSAGE("multiplied out: scaled error " << scaled_error(expanded));
+    CHECK(scaled_error(expanded) > 1e-4);  // what the filter must not return
+  }
+  for (const bool sequential : {false, true}) {
+    CAPTURE(sequential);
+    kf::filter_options options;
+    options.sequential_updates = sequential;
+    options.min_innovation_rcond = 0.0;  // the fix's S is well-conditioned; the guard is not tested
+    kf::ekf<model> filter{model{}, kf::vector<3>::Zero(), P0, options};
+    REQUIRE(filter.update(fix, kf::vector<2>{3.0, -2.0}));
+    MESSAGE("kf::ekf (sequential " << sequential << "): scaled error " << scaled_error(filter.P()));
+    // 1e-13: the printed form rounds at the posterior's own scale, a few ε of σᵢσⱼ (measured:
+    // 2e-20 for the vector update, 1e-16 for the sequential one), and the gain's error, ε·cond(S)
+    // with cond(S) ≈ 1.5, enters only to second order; 1e-13 is 10⁻¹¹ of the 1e-2 the
+    // multiplied-out form alone gets.
+    CHECK(scaled_error(filter.P()) <= 1e-13);
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// A measurement model may return its H as a kf::selection (kf/selection.hpp); the EKF then
+// gathers rows and columns of P instead of multiplying by H.
+
+namespace {
+
+/// Both components of a 2-state, in reverse order, with H written out.
+struct picks_dense : linear_measurement<2, 2> {
+  picks_dense() {
+    Hm = kf::selection<1, 0>::dense<2>();
+    Rm = kf::matrix<2, 2>{{0.3, 0.0}, {0.0, 0.2}};
+  }
+};
+
+/// The same measurement with H declared as the selection.
+struct picks_selected : picks_dense {
+  kf::selection<1, 0> H(const state&) const { return {}; }
+};
+
+static_assert(kf::has_selection_jacobian<picks_selected>);
+static_assert(!kf::has_selection_jacobian<picks_dense>);
+
+/// Equal entry by entry (0 and −0 alike): a gather and a product by a unit row give the same
+/// number, the other terms of the product being exact zeros.
+template <class A, class B>
+bool equal_entries(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& b) {
+  return (a.array() == b.array()).all();
+}
+
+}  // namespace
+
+TEST_CASE_TEMPLATE(
+    "a measurement whose H is a kf::selection gives every variant the filter of its dense H, "
+    "entry for entry",
+    Variant, KF_ALL_VARIANTS) {
+  const random_linear_system<2, 1> sys(17);
+  for (const bool sequential : {false, true}) {
+    CAPTURE(sequential);
+    kf::filter_options options;
+    options.sequential_updates = sequential;
+    using filter_type = typename Variant::template filter<linear_process<2>>;
+    filter_type dense{sys.process, sys.x0, sys.P0, options};
+    filter_type selected{sys.process, sys.x0, sys.P0, options};
+    for (int k = 0; k < 20; ++k) {
+      REQUIRE(dense.predict(0.1));
+      REQUIRE(selected.predict(0.1));
+      const kf::vector<2> z{std::sin(0.3 * k), std::cos(0.2 * k)};
+      const auto a = dense.update(picks_dense{}, z);
+      const auto b = selected.update(picks_selected{}, z);
+      REQUIRE(a);
+      REQUIRE(b);
+      CHECK(equal_entries(a.innovation_covariance, b.innovation_covariance));
+      CHECK(a.nis == b.nis);
+    }
+    CHECK(equal_entries(dense.x(), selected.x()));
+    CHECK(equal_entries(dense.P(), selected.P()));
+  }
+}
+
+TEST_CASE("kf::selection stands for the rows of the identity it selects") {
+  using H = kf::selection<3, 1, 1>;
+  static_assert(H::rows == 3 && H::max_index == 3);
+  const kf::matrix<3, 5> expected{{0, 0, 0, 1, 0}, {0, 1, 0, 0, 0}, {0, 1, 0, 0, 0}};
+  CHECK(H::dense<5>() == expected);
+  static_assert(kf::selection_of<H, 3, 4>);
+  static_assert(!kf::selection_of<H, 3, 3>);  // index 3 is not below 3
+  static_assert(!kf::selection_of<H, 2, 5>);  // three rows, not two
 }

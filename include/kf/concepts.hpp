@@ -12,6 +12,7 @@
 #include <type_traits>
 
 #include "kf/dual.hpp"
+#include "kf/selection.hpp"
 #include "kf/types.hpp"
 
 namespace kf {
@@ -231,14 +232,22 @@ concept has_observation = declares_state<M> && declares_measurement<M> &&
   { m.h(x) } -> fixed_shape_of<measurement_dim<M>, 1, scalar_of<state_of<M>>>;
 };
 
-/// `kf::matrix<M, N> H(const state& x) const`: the analytic Jacobian of h. K is the dimension of
-/// the filter's error space (its process model's tangent): on a manifold H is M × K,
-/// ∂h(x ⊞ δ)/∂δ at δ = 0.
+/// `kf::selection<i, ...> H(const state& x) const`: h selects components of the state (or of the
+/// filter's error, on a manifold), M indices below K.
 template <class M, int K = state_dim<M>>
-concept has_observation_jacobian = declares_state<M> && declares_measurement<M> &&
+concept has_selection_jacobian = declares_state<M> && declares_measurement<M> &&
     requires(const M& m, const state_of<M>& x) {
-  { m.H(x) } -> fixed_shape_of<measurement_dim<M>, K, scalar_of<state_of<M>>>;
+  { m.H(x) } -> selection_of<measurement_dim<M>, K>;
 };
+
+/// `kf::matrix<M, N> H(const state& x) const`: the analytic Jacobian of h, or a selection. K is
+/// the dimension of the filter's error space (its process model's tangent): on a manifold H is
+/// M × K, ∂h(x ⊞ δ)/∂δ at δ = 0.
+template <class M, int K = state_dim<M>>
+concept has_observation_jacobian = has_selection_jacobian<M, K> ||
+    (declares_state<M>&& declares_measurement<M>&& requires(const M& m, const state_of<M>& x) {
+      { m.H(x) } -> fixed_shape_of<measurement_dim<M>, K, scalar_of<state_of<M>>>;
+    });
 
 /// h is a template over the scalar, so H comes by automatic differentiation (with duals of K
 /// derivatives, K the filter's error dimension).

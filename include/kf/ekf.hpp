@@ -5,6 +5,7 @@
 // other filters (checks, statuses, commit) is detail/filter_shell.hpp; this file is its algebra.
 #pragma once
 
+#include <cmath>
 #include <utility>
 
 #include "kf/concepts.hpp"
@@ -30,7 +31,9 @@ struct filter_traits<ekf<Process>>
 /// predict: x⁻ = f(x, u, dt), P⁻ = F P Fᵀ + Q with F = ∂f/∂x at x.
 /// update:  y = z ⊖ h(x⁻), S = H P⁻ Hᵀ + R, K = P⁻ Hᵀ S⁻¹, x = x⁻ ⊞ K y,
 ///          P = (I − K H) P⁻ (I − K H)ᵀ + K R Kᵀ (Joseph form: symmetric and positive
-///          semi-definite for any K, which the short form P = (I − K H) P⁻ is not).
+///          semi-definite for any K, which the short form P = (I − K H) P⁻ is not), evaluated
+///          as P⁻ − K H P⁻ − (K H P⁻)ᵀ + K S Kᵀ, the same matrix for any K, in O(N²M) instead
+///          of O(N³), unless that would round a much reduced variance (keeps_resolution).
 ///
 /// predict, update, x(), P(), reset and the other members every filter shares are its base's,
 /// kf::detail::filter_shell (not in this reference): the main page lists them.
@@ -63,14 +66,31 @@ class ekf : public detail::filter_shell<ekf<Process>> {
     return status::accepted;
   }
 
+  /// The multiplied-out Joseph form P − K H P − (K H P)ᵀ + K S Kᵀ (detail/products.hpp) rounds
+  /// each entry to about ε √(Pᵢᵢ Pⱼⱼ) of the prior, the printed (I − K H) P (I − K H)ᵀ + K R Kᵀ to
+  /// about ε √(P⁺ᵢᵢ P⁺ⱼⱼ) of the posterior: the same while the update shrinks no variance by
+  /// much, and far apart when a precise measurement meets a wide prior (a first fix, a diffuse
+  /// start: a 1e10 prior and a 1e-4 fix would keep two digits of P⁺ in double, none in float).
+  /// The fast form is kept when every variance keeps at least min_variance_ratio of its prior,
+  /// which bounds its extra rounding to ε/min_variance_ratio of the posterior σᵢσⱼ (1e-14 in
+  /// double); otherwise the printed form is evaluated instead. A zero prior variance has a zero
+  /// row and column in both forms.
+  static constexpr scalar min_variance_ratio = scalar(1e-2);
+  static bool keeps_resolution(const covariance& prior, const covariance& posterior) {
+    for (int i = 0; i < N; ++i)
+      if (!(posterior(i, i) >= min_variance_ratio * prior(i, i))) return false;
+    return true;
+  }
+
   template <class Measurement, class Observed, int M>
   status correct(const Measurement&, const Observed& observed, const vector<M, scalar>&,
                  const matrix<M, M, scalar>& R, const matrix<M, M, scalar>&,
                  update_result<M, scalar>& result, tangent& dx, covariance& P) const {
-    const auto& H = observed.H;
+    // H P⁻ Hᵀ and P⁻ Hᵀ: products, or gathers of P⁻'s rows and columns when the model's H is a
+    // kf::selection (the same numbers: the other terms of the products are exact zeros).
     const covariance& P_prior = this->P();
-    const matrix<N, M, scalar> PHt = detail::product(P_prior, matrix<N, M, scalar>(H.transpose()));
-    result.innovation_covariance = H * PHt + R;
+    const matrix<N, M, scalar> PHt = detail::times_transpose<M>(P_prior, observed.H);
+    result.innovation_covariance = detail::left_multiply<M>(observed.H, PHt) + R;
     const detail::factored_innovation<M, scalar> S(
         result.innovation_covariance, detail::min_innovation_rcond<scalar>(this->options_));
     if (S.status() != status::accepted) return S.status();
@@ -80,6 +100,7 @@ class ekf : public detail::filter_shell<ekf<Process>> {
     if (this->options_.sequential_updates && R.isDiagonal(scalar(0))) {
       // One scalar update per component, all linearised at the prior: the i-th innovation is
       // y_i − H_i dx, where dx is the correction accumulated so far (equal to the vector update).
+      const auto& H = detail::dense_jacobian<N, scalar>(observed.H);
       dx.setZero();
       P = P_prior;
       for (int i = 0; i < M; ++i) {
@@ -89,15 +110,30 @@ class ekf : public detail::filter_shell<ekf<Process>> {
         if (!(s > scalar(0))) return status::not_positive_definite;
         const vector<N, scalar> k = PHi / s;
         dx += k * (result.innovation[i] - Hi.dot(dx));
-        const covariance IKH = covariance::Identity() - k * Hi;
-        P = detail::sandwich(IKH, P);
-        P.noalias() += (R(i, i) * k) * k.transpose();
+        // The Joseph form multiplied out, rank one: P − k (P Hᵢᵀ)ᵀ − (P Hᵢᵀ) kᵀ + (k √s)(k √s)ᵀ.
+        const vector<N, scalar> c = k * std::sqrt(s);
+        covariance posterior = P;
+        posterior.noalias() -= k * PHi.transpose();
+        posterior.noalias() -= PHi * k.transpose();
+        posterior.noalias() += c * c.transpose();
+        if (keeps_resolution(P, posterior)) {
+          P = posterior;
+        } else {
+          const covariance IKH = covariance::Identity() - k * Hi;
+          P = detail::sandwich(IKH, P);
+          P.noalias() += (R(i, i) * k) * k.transpose();
+        }
       }
     } else {
       const matrix<N, M, scalar> K = S.solve(PHt.transpose()).transpose();
       dx = K * result.innovation;
-      const covariance IKH = covariance::Identity() - detail::product(K, H);
-      P = detail::sandwich(IKH, P_prior) + detail::sandwich(K, R);
+      P = detail::joseph_posterior(P_prior, K, matrix<M, N, scalar>(PHt.transpose()),
+                                   S.times_factor(K));
+      if (!keeps_resolution(P_prior, P)) {
+        const covariance IKH = covariance::Identity() -
+                               detail::product(K, detail::dense_jacobian<N, scalar>(observed.H));
+        P = detail::sandwich(IKH, P_prior) + detail::sandwich(K, R);
+      }
     }
     detail::symmetrize(P);
     return status::accepted;

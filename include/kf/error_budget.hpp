@@ -246,7 +246,8 @@ class error_budget {
                   "not the budget's error vector (a state on a manifold?); pass the process "
                   "model too, update(sensor, process, model, x), so that H = ∂h(x ⊞ δ)/∂δ");
     if constexpr (std::same_as<state_of<Measurement>, state>)  // (no second error after the first)
-      return update(sensor, detail::linearize_h(model, x).H, model.R(x));
+      return update(sensor, detail::dense_jacobian<N, Scalar>(detail::linearize_h(model, x).H),
+                    model.R(x));
   }
 
   /// The optimal-gain update of a measurement model on the state of `process`, linearised at the
@@ -256,7 +257,9 @@ class error_budget {
   requires detail::budget_measurement_of<Process, Measurement, N, Scalar>
   auto update(std::string_view sensor, const Process& process, const Measurement& model,
               const state_of<Process>& x) {
-    return update(sensor, detail::linearize_h(process, model, x).H, model.R(x));
+    return update(sensor,
+                  detail::dense_jacobian<N, Scalar>(detail::linearize_h(process, model, x).H),
+                  model.R(x));
   }
 
   /// The total covariance, propagated on its own (the filter's P on a linear model).

@@ -26,6 +26,7 @@
 #include "kf/random.hpp"
 #include "kf/result.hpp"
 #include "kf/rts_smoother.hpp"
+#include "kf/selection.hpp"
 #include "kf/sigma_points.hpp"
 #include "kf/so3.hpp"
 #include "kf/sr_ekf.hpp"

@@ -250,7 +250,7 @@ class observability_window {
                   "not the window's error vector (a state on a manifold?); pass the process "
                   "model too, observe(process, model, x), so that H = ∂h(x ⊞ δ)/∂δ");
     if constexpr (std::same_as<state_of<Measurement>, state>)  // (no second error after the first)
-      observe(detail::linearize_h(model, x).H, model.R(x));
+      observe(detail::dense_jacobian<N, Scalar>(detail::linearize_h(model, x).H), model.R(x));
   }
 
   /// Adds a measurement of a model on the state of `process`, linearised at the stored state x:
@@ -259,7 +259,8 @@ class observability_window {
   requires detail::gramian_measurement_of<Process, Measurement> &&
       (tangent_dim<Process> == N) void observe(const Process& process, const Measurement& model,
                                                const state_of<Process>& x) {
-    observe(detail::linearize_h(process, model, x).H, model.R(x));
+    observe(detail::dense_jacobian<N, Scalar>(detail::linearize_h(process, model, x).H),
+            model.R(x));
   }
 
   /// W, the Gramian so far.

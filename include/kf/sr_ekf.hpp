@@ -60,7 +60,7 @@ class sr_ekf : public detail::filter_shell<sr_ekf<Process>> {
   status correct(const Measurement&, const Observed& observed, const vector<M, scalar>&,
                  const matrix<M, M, scalar>& R, const matrix<M, M, scalar>& sqrt_R,
                  update_result<M, scalar>& result, tangent& dx, covariance& S) const {
-    const auto& H = observed.H;
+    const auto& H = detail::dense_jacobian<N, scalar>(observed.H);
     const covariance& S_prior = this->sqrt_P();
     const matrix<M, N, scalar> HS = H * S_prior;
     const auto full = array_update<M>(sqrt_R, HS, S_prior);

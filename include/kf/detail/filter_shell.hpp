@@ -36,10 +36,13 @@
 
 namespace kf::detail {
 
-/// h(x) and H of a linearising filter are usable: every entry finite.
+/// h(x) and H of a linearising filter are usable: every entry finite (a selection is).
 template <class Measurement, int K>
 bool finite(const linearized_observation<Measurement, K>& o) {
-  return finite(o.zhat) && finite(o.H);
+  if constexpr (is_selection<decltype(o.H)>)
+    return finite(o.zhat);
+  else
+    return finite(o.zhat) && finite(o.H);
 }
 
 /// The traits every filter declares through this base: the storage says whether it is a

@@ -57,7 +57,8 @@ class factored_innovation {
         status_ = status::not_positive_definite;
         return;
       }
-      inv_sqrt_d_[i] = Scalar(1) / std::sqrt(S(i, i));
+      sqrt_d_[i] = std::sqrt(S(i, i));
+      inv_sqrt_d_[i] = Scalar(1) / sqrt_d_[i];
     }
     L_ = inv_sqrt_d_.asDiagonal() * S * inv_sqrt_d_.asDiagonal();
     if (!cholesky_in_place(L_)) {
@@ -80,6 +81,13 @@ class factored_innovation {
     return inv_sqrt_d_.asDiagonal() * X;
   }
 
+  /// B L with L Lᵀ = S, L = D^½ Lₙ the lower Cholesky factor of S itself (its strict upper
+  /// triangle is zero): the K L of the expanded Joseph form (detail/products.hpp).
+  template <int N>
+  matrix<N, M, Scalar> times_factor(const matrix<N, M, Scalar>& B) const {
+    return (B * sqrt_d_.asDiagonal()) * L_;
+  }
+
   /// yᵀ S⁻¹ y, the normalised innovation squared.
   Scalar nis(const vector<M, Scalar>& y) const {
     vector<M, Scalar> w = inv_sqrt_d_.asDiagonal() * y;
@@ -89,6 +97,7 @@ class factored_innovation {
 
  private:
   matrix<M, M, Scalar> L_ = matrix<M, M, Scalar>::Zero();
+  vector<M, Scalar> sqrt_d_ = vector<M, Scalar>::Zero();
   vector<M, Scalar> inv_sqrt_d_ = vector<M, Scalar>::Zero();
   kf::status status_ = status::accepted;
 };

@@ -4,6 +4,9 @@
 // dispatch here is what lets a model be a plain struct with only the members it needs.
 #pragma once
 
+#include <type_traits>
+#include <utility>
+
 #include "kf/autodiff.hpp"
 #include "kf/concepts.hpp"
 
@@ -113,11 +116,24 @@ transition<state_dim<Process>, scalar_of<state_of<Process>>, tangent_dim<Process
   }
 }
 
-/// h(x) and its Jacobian H (M × K, K the filter's error dimension).
+/// The type of H in a linearised observation: the model's selection when it declares one,
+/// an M × K matrix otherwise.
+template <class Measurement, int K>
+struct observation_jacobian {
+  using type = matrix<measurement_dim<Measurement>, K, scalar_of<state_of<Measurement>>>;
+};
+template <class Measurement, int K>
+requires has_selection_jacobian<Measurement, K>
+struct observation_jacobian<Measurement, K> {
+  using type = std::remove_cvref_t<decltype(std::declval<const Measurement&>().H(
+      std::declval<const state_of<Measurement>&>()))>;
+};
+
+/// h(x) and its Jacobian H (M × K, K the filter's error dimension), or the selection H is.
 template <class Measurement, int K = state_dim<Measurement>>
 struct linearized_observation {
   measurement_of<Measurement> zhat;
-  matrix<measurement_dim<Measurement>, K, scalar_of<state_of<Measurement>>> H;
+  typename observation_jacobian<Measurement, K>::type H;
 };
 
 /// h and H at x in a vector space: the model's H, or automatic differentiation of h.

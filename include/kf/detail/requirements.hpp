@@ -244,12 +244,13 @@ constexpr bool check_measurement_model() {
     if constexpr (K == dim<State>) {
       static_assert(jacobian_fits,
                     "kf: the measurement model's `H` must return a kf::matrix<M, N> (M the "
-                    "measurement's size, N the state's) with the state's scalar");
+                    "measurement's size, N the state's) with the state's scalar, or a "
+                    "kf::selection<i, ...> of M indices below N");
     } else {
       static_assert(jacobian_fits,
                     "kf: on a manifold the measurement model's `H` must return a kf::matrix<M, K> "
                     "(M the measurement's size, K the process model's tangent size: ∂h(x ⊞ δ)/∂δ) "
-                    "with the state's scalar");
+                    "with the state's scalar, or a kf::selection<i, ...> of M indices below K");
     }
     return size_fits && has_observation<Measurement> && has_measurement_noise<Measurement> &&
            jacobian_fits;
