@@ -14,10 +14,11 @@ foreach(source ${bench_sources})
     continue()
   endif()
   add_executable(${name} ${source})
+  # support/ (the duty-cycle harness and the hand-written baselines), light/ and linear/
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   if(name STREQUAL "linear_bench")  # one translation unit per filter (sr_ukf: two), in parallel
     target_sources(${name} PRIVATE linear/ekf.cpp linear/ukf.cpp linear/sr_ekf.cpp linear/sr_ukf.cpp
                                    linear/sr_ukf_large.cpp)
-    target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   endif()
   target_link_libraries(${name} PRIVATE kf::kf kf_warnings benchmark::benchmark benchmark::benchmark_main)
   if(name MATCHES "^(hydrofoil|scenario)_bench$")
