@@ -12,9 +12,18 @@ import os
 import sys
 
 VARIANTS = ("native", "portable")
-BINARIES = ("hydrofoil_bench", "linear_bench", "scenario_bench", "autodiff_bench")
+BINARIES = ("hydrofoil_bench", "light_bench", "linear_bench", "scenario_bench", "autodiff_bench",
+            "manifold_bench", "gnss_ins_bench")
 DUTY_NAMES = ("kf_ekf", "kf_ekf_ad", "kf_ukf", "kf_sr_ekf", "kf_sr_ukf", "textbook_ekf",
-              "handwritten_ekf")
+              "handwritten_ekf", "minimal_ekf", "minimal_ukf")
+LIGHT_NAMES = ("kf_ekf", "kf_ukf", "kf_sr_ekf", "kf_sr_ukf", "minimal_ekf", "minimal_ukf")
+# The hand-written baseline each filter is held to: the EKFs to minimal_ekf, the UKFs to
+# minimal_ukf (benchmarks/support/).
+BASELINE = {"kf_ekf": "minimal_ekf", "kf_sr_ekf": "minimal_ekf", "minimal_ekf": "minimal_ekf",
+            "kf_ukf": "minimal_ukf", "kf_sr_ukf": "minimal_ukf", "minimal_ukf": "minimal_ukf"}
+# The hydrofoil UKF predict when the speed issue was filed (docs/benchmarks.md of
+# 2026-12-12T14:46Z, AMD EPYC, native): its target is half of it.
+UKF_PREDICT_BEFORE_NS = 8190.0
 LINEAR_SIZES = (2, 6, 13, 30)
 LINEAR_MEASUREMENTS = {2: 1, 6: 3, 13: 5, 30: 10}
 FILTERS = ("kf_ekf", "kf_ukf", "kf_sr_ekf", "kf_sr_ukf")
@@ -86,10 +95,10 @@ def predict_flops(n):
 
 
 def update_flops(n, m):
-    """kf::ekf's dense Joseph update: P Hᵀ, H P Hᵀ + R, the Cholesky solve for K, x + K y,
-    I − K H, (I − K H) P (I − K H)ᵀ and K R Kᵀ."""
+    """kf::ekf's update with a dense H: P Hᵀ, H P Hᵀ + R, the Cholesky of S, the solves for K,
+    x + K y, and the Joseph form multiplied out, K (H P), K L and (K L)(K L)ᵀ."""
     return (2 * n * n * m + 2 * m * m * n + m ** 3 // 3 + 2 * m * m * n + 2 * n * m
-            + 2 * n * n * m + 4 * n ** 3 + 2 * n * m * m + 2 * n * n * m)
+            + 2 * n * n * m + 2 * n * m * m + 2 * n * n * m)
 
 
 def chart(m, images):
@@ -208,6 +217,12 @@ def render(results, doc, images):
         w(f"| `{n}` | {fmt_time(cpu(m, 'native', f'predict/{n}'))} | "
           f"{fmt_time(cpu(m, 'native', f'update/{n}'))} |")
     w("")
+    w("`minimal_ekf` and `minimal_ukf` (`benchmarks/support/`) are the fastest plain fixed-size")
+    w("filters a user would write by hand: noalias products, an LLT gain, the short-form update")
+    w("(P −= K H P; P −= K S Kᵀ), no check and no symmetrisation; `minimal_ekf` calls the model's")
+    w("joint `linearize` as `kf_ekf` does. kf's filters over the analytic model take the GNSS fix's")
+    w("H as the `kf::selection` it is; the baselines multiply by the matrix.")
+    w("")
     w("`kf_ekf_separate` is kf::ekf on the same analytic model without its joint `linearize`, so")
     w("that f, F and Q each evaluate the block start, as the baselines do.")
     w("")
@@ -218,6 +233,30 @@ def render(results, doc, images):
     for name in ("model/f", "model/F_analytic", "model/Q", "model/linearize",
                  "model/f_and_F_by_ad"):
         w(f"| `{name[6:]}` | {fmt_time(cpu(m, 'native', name))} |")
+    w("")
+
+    # --- the light model
+    w("## The light 13-state INS: the filters' own algebra")
+    w("")
+    w("`duty_cycle_light/<name>` (`benchmarks/light_bench.cpp`, the model in")
+    w("`benchmarks/light/light_ins.hpp`): 13 states, 5 inputs, four sin/cos per predict, the")
+    w("analytic F (identity and 15 entries), diagonal Q and R, dt = 0.01, and a GNSS fix of")
+    w("position and horizontal velocity whose H is a 5 × 13 selection. The model costs little")
+    w(f"(f {fmt_time(cpu(m, 'native', 'model_light/f'))}, F "
+      f"{fmt_time(cpu(m, 'native', 'model_light/F'))}, native), so the table measures the filters'")
+    w("algebra and checks. Each filter is compared with the baseline of its family.")
+    w("")
+    w("| filter | native | vs baseline | predict | update | portable | vs baseline |")
+    w("|---|---:|---:|---:|---:|---:|---:|")
+    for n in LIGHT_NAMES:
+        base = BASELINE[n]
+        nat = cpu(m, "native", f"duty_cycle_light/{n}")
+        por = cpu(m, "portable", f"duty_cycle_light/{n}")
+        w(f"| `{n}` | {fmt_time(nat)} | "
+          f"{fmt_ratio(ratio(nat, cpu(m, 'native', f'duty_cycle_light/{base}')))} (`{base}`) | "
+          f"{fmt_time(cpu(m, 'native', f'predict_light/{n}'))} | "
+          f"{fmt_time(cpu(m, 'native', f'update_light/{n}'))} | {fmt_time(por)} | "
+          f"{fmt_ratio(ratio(por, cpu(m, 'portable', f'duty_cycle_light/{base}')))} |")
     w("")
 
     # --- targets
@@ -267,6 +306,44 @@ def render(results, doc, images):
         row("2-thread Monte Carlo scaling ≥ 1.9×", f"{scaling:.2f}×", scaling >= 1.9)
     w("| zero heap allocations per step | 0 (`no_heap_test`, and `heap_allocations` below) | met | |")
     w("")
+    w("The speed issue's targets: ratios of medians of this run, native, portable in brackets.")
+    w("")
+    w("| target | measured | | by how much |")
+    w("|---|---|---|---|")
+
+    def ratio_row(target, num, den, limit):
+        r = {v: ratio(cpu(m, v, num), cpu(m, v, den)) for v in VARIANTS}
+        if r["native"] is None:
+            return
+        measured = f"{r['native']:.2f}×" + (
+            f" ({r['portable']:.2f}×)" if r["portable"] is not None else "")
+        ok = r["native"] <= limit
+        over = "" if ok else f"{r['native'] / limit:.2f}× over"
+        w(f"| {target} | {measured} | {'met' if ok else '**not met**'} | {over} |")
+
+    for model, prefix in (("light", "duty_cycle_light"), ("hydrofoil", "duty_cycle")):
+        ratio_row(f"`kf_ekf` ≤ {0.8 if model == 'light' else 0.9}× `minimal_ekf` ({model})",
+                  f"{prefix}/kf_ekf", f"{prefix}/minimal_ekf", 0.8 if model == "light" else 0.9)
+        ratio_row(f"`kf_ukf` ≤ 0.8× `minimal_ukf` ({model})", f"{prefix}/kf_ukf",
+                  f"{prefix}/minimal_ukf", 0.8)
+        ratio_row(f"`kf_sr_ekf` ≤ 1.5× `kf_ekf` ({model})", f"{prefix}/kf_sr_ekf",
+                  f"{prefix}/kf_ekf", 1.5)
+        ratio_row(f"`kf_sr_ukf` ≤ 1.3× `kf_ukf` ({model})", f"{prefix}/kf_sr_ukf",
+                  f"{prefix}/kf_ukf", 1.3)
+    for what, key, limit in (("update", "update_light/kf_ekf", 400.0),
+                             ("predict", "predict_light/kf_ekf", 600.0)):
+        t = cpu(m, "native", key)
+        if t is not None:
+            w(f"| `kf_ekf` {what} ≤ {limit:.0f} ns (light) | {fmt_time(t)} | "
+              f"{'met' if t <= limit else '**not met**'} | "
+              f"{'' if t <= limit else f'{t / limit:.2f}× over'} |")
+    t = cpu(m, "native", "predict/kf_ukf")
+    if t is not None:
+        limit = 0.5 * UKF_PREDICT_BEFORE_NS
+        w(f"| hydrofoil `kf_ukf` predict ≤ 0.5× {fmt_time(UKF_PREDICT_BEFORE_NS)} (2026-12-12) | "
+          f"{fmt_time(t)} | {'met' if t <= limit else '**not met**'} | "
+          f"{'' if t <= limit else f'{t / limit:.2f}× over'} |")
+    w("")
     lin = cpu(m, "native", "model/linearize")
     kp = cpu(m, "native", "predict/kf_ekf")
     fm = cpu(m, "native", "model/f")
@@ -304,7 +381,8 @@ def render(results, doc, images):
     w("The floor of a step is its flop count divided by the measured peak: the time it would take")
     w("if every cycle retired full-width multiply-adds. It counts the filter's linear algebra only")
     w("(the model functions come on top). Predict: F P Fᵀ + Q, 4N³ + N² flops; update: kf::ekf's")
-    w("dense Joseph form with an M-component measurement.")
+    w("update with a dense H and an M-component measurement, its Joseph form multiplied out")
+    w("(docs/choosing-a-variant.md).")
     w("")
     peak = peak_flops(m, "native")
     if peak:
