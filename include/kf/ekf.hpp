@@ -125,7 +125,7 @@ class ekf : public detail::filter_shell<ekf<Process>> {
         }
       }
     } else {
-      const matrix<N, M, scalar> K = S.solve(PHt.transpose()).transpose();
+      const matrix<N, M, scalar> K = S.right_solve(PHt);
       dx = K * result.innovation;
       P = detail::joseph_posterior(P_prior, K, matrix<M, N, scalar>(PHt.transpose()),
                                    S.times_factor(K));

@@ -52,6 +52,7 @@ struct selection {
 /// True for a kf::selection.
 template <class T>
 inline constexpr bool is_selection = false;
+/// True for a kf::selection (the specialisation for one).
 template <int... I>
 inline constexpr bool is_selection<selection<I...>> = true;
 

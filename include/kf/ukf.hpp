@@ -99,7 +99,7 @@ class ukf : public detail::filter_shell<ukf<Process, Scheme>> {
     if (!this->passes_gate(result)) return result.status;
 
     const matrix<N, M, scalar> Pxz = detail::weighted_cross(dX, Wc, dZ);
-    const matrix<N, M, scalar> K = S.solve(Pxz.transpose()).transpose();
+    const matrix<N, M, scalar> K = S.right_solve(Pxz);
     P = this->P() - K * result.innovation_covariance * K.transpose();
     detail::symmetrize(P);
     // P⁺ = P⁻ − K S Kᵀ is a difference resolved to about ε P⁻ᵢᵢ: a variance it takes below

@@ -26,11 +26,12 @@ bool cholesky_in_place(matrix<N, N, Scalar>& A) {
     for (int k = 0; k < j; ++k) d -= A(j, k) * A(j, k);
     if (!(d > Scalar(0)) || !std::isfinite(d)) return false;
     const Scalar ljj = std::sqrt(d);
+    const Scalar inv_ljj = Scalar(1) / ljj;  // one division per column, not one per entry
     A(j, j) = ljj;
     for (int i = j + 1; i < N; ++i) {
       Scalar s = A(i, j);
       for (int k = 0; k < j; ++k) s -= A(i, k) * A(j, k);
-      A(i, j) = s / ljj;
+      A(i, j) = s * inv_ljj;
     }
     for (int i = 0; i < j; ++i) A(i, j) = Scalar(0);
   }

@@ -65,6 +65,7 @@ class factored_innovation {
       status_ = status::not_positive_definite;
       return;
     }
+    inv_pivot_ = L_.diagonal().cwiseInverse();
     const Scalar ratio = L_.diagonal().minCoeff() / L_.diagonal().maxCoeff();
     if (min_rcond > 0 && !(static_cast<double>(ratio * ratio) >= min_rcond))
       status_ = status::ill_conditioned;
@@ -72,13 +73,21 @@ class factored_innovation {
 
   kf::status status() const { return status_; }
 
-  /// S⁻¹ B for a right-hand side of M rows.
-  template <class Rhs>
-  matrix<M, Rhs::ColsAtCompileTime, Scalar> solve(const Eigen::MatrixBase<Rhs>& B) const {
-    matrix<M, Rhs::ColsAtCompileTime, Scalar> X = inv_sqrt_d_.asDiagonal() * B;
-    forward_substitute(L_, X);
-    back_substitute_transposed(L_, X);
-    return inv_sqrt_d_.asDiagonal() * X;
+  /// B S⁻¹ for B of M columns (the gain K = P Hᵀ S⁻¹): with S⁻¹ = D^-½ L⁻ᵀ L⁻¹ D^-½, X Lᵀ = B D^-½
+  /// and then Y L = X, each solved a whole column of B at a time (N-long vector operations, the
+  /// M pivots' reciprocals taken once), and B S⁻¹ = Y D^-½.
+  template <int R>
+  matrix<R, M, Scalar> right_solve(const matrix<R, M, Scalar>& B) const {
+    matrix<R, M, Scalar> X = B * inv_sqrt_d_.asDiagonal();
+    for (int j = 0; j < M; ++j) {
+      for (int k = 0; k < j; ++k) X.col(j) -= L_(j, k) * X.col(k);
+      X.col(j) *= inv_pivot_[j];
+    }
+    for (int j = M - 1; j >= 0; --j) {
+      for (int k = j + 1; k < M; ++k) X.col(j) -= L_(k, j) * X.col(k);
+      X.col(j) *= inv_pivot_[j];
+    }
+    return X * inv_sqrt_d_.asDiagonal();
   }
 
   /// B L with L Lᵀ = S, L = D^½ Lₙ the lower Cholesky factor of S itself (its strict upper
@@ -99,6 +108,7 @@ class factored_innovation {
   matrix<M, M, Scalar> L_ = matrix<M, M, Scalar>::Zero();
   vector<M, Scalar> sqrt_d_ = vector<M, Scalar>::Zero();
   vector<M, Scalar> inv_sqrt_d_ = vector<M, Scalar>::Zero();
+  vector<M, Scalar> inv_pivot_ = vector<M, Scalar>::Zero();  ///< 1/Lᵢᵢ
   kf::status status_ = status::accepted;
 };
 

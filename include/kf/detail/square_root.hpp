@@ -31,6 +31,12 @@ std::optional<matrix<N, N, Scalar>> psd_square_root(const matrix<N, N, Scalar>& 
 template <class Scalar, int N>
 std::optional<matrix<N, N, Scalar>> cholesky_factor(const matrix<N, N, Scalar>& A) {
   if (!finite(A) || !plausible_covariance(A)) return std::nullopt;
+  if (A.isDiagonal(Scalar(0))) {
+    // A diagonal A (a measurement's R, most often) factors as L = √A: the numbers the loops of
+    // cholesky_in_place give (every off-diagonal term is an exact zero), without the loops.
+    if (!(A.diagonal().array() > Scalar(0)).all()) return std::nullopt;
+    return matrix<N, N, Scalar>(A.diagonal().cwiseSqrt().asDiagonal());
+  }
   matrix<N, N, Scalar> L = A;
   if (!cholesky_in_place(L)) return std::nullopt;
   return L;
