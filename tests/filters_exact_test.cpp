@@ -246,10 +246,11 @@ TEST_CASE(
           kf::matrix<N, M>(optimal +
                            0.1 * optimal.norm() / std::sqrt(N * M) * random_matrix<N, M>(rng))}) {
       const kf::matrix<N, N> expanded =
-          kf::detail::joseph_posterior(P, K, kf::matrix<M, N>(H * P), kf::matrix<N, M>(K * L));
-      // 1e-13: each entry is a sum of at most 2N + M = 31 products of terms no larger than the
-      // result's norm (P's eigenvalues lie in [1, 5], K's entries are of order 1), so its
-      // rounding is a few tens of ε ≈ 2e-16; ten times that.
+          kf::detail::joseph_posterior(P, K, kf::matrix<M, N>(H * P), L);
+      CHECK(expanded == expanded.transpose());  // exactly symmetric, by construction
+      // 1e-13: each entry passes through three sums of M = 5 products (K L, L (K L)ᵀ, K W) and
+      // three additions, of terms no larger than about 10 (P's eigenvalues lie in [1, 5], K's
+      // entries are of order 1): a few tens of ε ≈ 2e-16 of the result's norm; ten times that.
       CHECK(relative_distance(expanded, printed_joseph(P, K, H, R)) <= 1e-13);
     }
   }
@@ -287,7 +288,7 @@ TEST_CASE(
     const kf::matrix<3, 2> K = P0 * fix.Hm.transpose() * S.inverse();
     const kf::matrix<2, 2> L = S.llt().matrixL();
     const kf::matrix<3, 3> expanded =
-        kf::detail::joseph_posterior(P0, K, kf::matrix<2, 3>(fix.Hm * P0), kf::matrix<3, 2>(K * L));
+        kf::detail::joseph_posterior(P0, K, kf::matrix<2, 3>(fix.Hm * P0), L);
     MESSAGE("multiplied out: scaled error " << scaled_error(expanded));
     CHECK(scaled_error(expanded) > 1e-4);  // what the filter must not return
   }

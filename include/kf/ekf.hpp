@@ -110,32 +110,31 @@ class ekf : public detail::filter_shell<ekf<Process>> {
         if (!(s > scalar(0))) return status::not_positive_definite;
         const vector<N, scalar> k = PHi / s;
         dx += k * (result.innovation[i] - Hi.dot(dx));
-        // The Joseph form multiplied out, rank one: P − k (P Hᵢᵀ)ᵀ − (P Hᵢᵀ) kᵀ + (k √s)(k √s)ᵀ.
-        const vector<N, scalar> c = k * std::sqrt(s);
-        covariance posterior = P;
-        posterior.noalias() -= k * PHi.transpose();
-        posterior.noalias() -= PHi * k.transpose();
-        posterior.noalias() += c * c.transpose();
+        // The Joseph form multiplied out, of rank one (M = 1, L = √s).
+        const covariance posterior = detail::joseph_posterior(P, matrix<N, 1, scalar>(k),
+                                                              matrix<1, N, scalar>(PHi.transpose()),
+                                                              matrix<1, 1, scalar>(std::sqrt(s)));
         if (keeps_resolution(P, posterior)) {
           P = posterior;
         } else {
           const covariance IKH = covariance::Identity() - k * Hi;
           P = detail::sandwich(IKH, P);
           P.noalias() += (R(i, i) * k) * k.transpose();
+          detail::symmetrize(P);
         }
       }
     } else {
       const matrix<N, M, scalar> K = S.right_solve(PHt);
       dx = K * result.innovation;
-      P = detail::joseph_posterior(P_prior, K, matrix<M, N, scalar>(PHt.transpose()),
-                                   S.times_factor(K));
+      P = detail::joseph_posterior(P_prior, K, matrix<M, N, scalar>(PHt.transpose()), S.factor());
       if (!keeps_resolution(P_prior, P)) {
         const covariance IKH = covariance::Identity() -
                                detail::product(K, detail::dense_jacobian<N, scalar>(observed.H));
         P = detail::sandwich(IKH, P_prior) + detail::sandwich(K, R);
+        detail::symmetrize(P);
       }
     }
-    detail::symmetrize(P);
+    // P is symmetric: the multiplied-out form by construction, the printed one symmetrised.
     return status::accepted;
   }
 };

@@ -90,12 +90,9 @@ class factored_innovation {
     return X * inv_sqrt_d_.asDiagonal();
   }
 
-  /// B L with L Lᵀ = S, L = D^½ Lₙ the lower Cholesky factor of S itself (its strict upper
-  /// triangle is zero): the K L of the expanded Joseph form (detail/products.hpp).
-  template <int N>
-  matrix<N, M, Scalar> times_factor(const matrix<N, M, Scalar>& B) const {
-    return (B * sqrt_d_.asDiagonal()) * L_;
-  }
+  /// L = D^½ Lₙ, the lower Cholesky factor of S itself (L Lᵀ = S; its strict upper triangle is
+  /// zero): the factor of the multiplied-out Joseph form (detail/products.hpp).
+  matrix<M, M, Scalar> factor() const { return sqrt_d_.asDiagonal() * L_; }
 
   /// yᵀ S⁻¹ y, the normalised innovation squared.
   Scalar nis(const vector<M, Scalar>& y) const {

@@ -100,23 +100,31 @@ matrix<R, S, Scalar> weighted_cross(const matrix<R, C, Scalar>& A, const vector<
 }
 
 /// The Joseph-form posterior (I − K H) P (I − K H)ᵀ + K R Kᵀ for an N-state P and an M-component
-/// measurement, from G = H P (M × N) and C = K L, where L Lᵀ = S = H P Hᵀ + R. Multiplied out,
+/// measurement, from G = H P (M × N) and a lower L with L Lᵀ = S = H P Hᵀ + R. Multiplied out,
 ///   (I − K H) P (I − K H)ᵀ + K R Kᵀ = P − K H P − P Hᵀ Kᵀ + K (H P Hᵀ + R) Kᵀ
-///                                   = P − K G − (K G)ᵀ + C Cᵀ,
+///                                   = P + E + Eᵀ,   E = K W,  W = ½ L (K L)ᵀ − G,
 /// an identity in K: the same matrix for any gain, optimal or not, so the Joseph form's first-order
-/// insensitivity to an error in K is kept (docs/choosing-a-variant.md). It costs 2N²M + NM²
-/// multiply-adds instead of the 2N³ of the two N × N × N products of the printed form. K S Kᵀ is
-/// taken as (K L)(K L)ᵀ, not as (K S) Kᵀ: for a nearly singular S the gain is large (‖K‖ ~
-/// 1/√λmin(S)) while K L stays of the order of P's square root, so the rounding of that term is
-/// ε‖K‖‖L‖, as in the printed form, rather than ε‖K‖²‖S‖ (on Dyer–McReynolds, ε/δ against ε/δ²).
-/// The result is not symmetrised: the caller does.
+/// insensitivity to an error in K is kept (docs/choosing-a-variant.md). It costs N²M + 2NM²
+/// multiply-adds instead of the 2N³ of the two N × N × N products of the printed form. K S Kᵀ
+/// enters as K L (K L)ᵀ, not as K S Kᵀ: for a nearly singular S the gain is large (‖K‖ ~
+/// 1/√λmin(S)) while K L stays of the order of P's square root, so W rounds to ε‖L‖‖K L‖ and E to
+/// ε‖K‖ of P, as the printed form does, where S Kᵀ would round to ε‖S‖‖K‖ and E to ε‖K‖² (on
+/// Dyer–McReynolds, ε/δ against ε/δ²). The result is exactly symmetric: each entry is
+/// (Pᵢⱼ + Pⱼᵢ)/2 + (Eᵢⱼ + Eⱼᵢ), the same sums for (i, j) and (j, i).
 template <class Scalar, int N, int M>
 matrix<N, N, Scalar> joseph_posterior(const matrix<N, N, Scalar>& P, const matrix<N, M, Scalar>& K,
                                       const matrix<M, N, Scalar>& G,
-                                      const matrix<N, M, Scalar>& C) {
-  const matrix<N, N, Scalar> KG = product(K, G);
-  matrix<N, N, Scalar> posterior = P - KG - KG.transpose();
-  posterior += product(C, matrix<M, N, Scalar>(C.transpose()));
+                                      const matrix<M, M, Scalar>& L) {
+  const matrix<N, M, Scalar> C = product(K, L);
+  matrix<M, N, Scalar> W = -G;
+  W.noalias() += Scalar(0.5) * L * C.transpose();
+  const matrix<N, N, Scalar> E = product(K, W);
+  matrix<N, N, Scalar> posterior;
+  for (int j = 0; j < N; ++j) {
+    posterior(j, j) = P(j, j) + Scalar(2) * E(j, j);
+    for (int i = j + 1; i < N; ++i)
+      posterior(i, j) = posterior(j, i) = (P(i, j) + P(j, i)) / 2 + (E(i, j) + E(j, i));
+  }
   return posterior;
 }
 
