@@ -122,7 +122,7 @@ def chart(m, images):
     ax.set_title("13-state hydrofoil duty cycle")
     ax.axvline(30, color="#d62728", linestyle="--", linewidth=1)
     ax.text(30, len(names) - 0.4, " 30 µs target", color="#d62728", fontsize=8)
-    ax.legend(loc="lower right")
+    ax.legend(loc="upper right")
     ax = axes[1]
     for f in FILTERS:
         xs, ys = [], []
