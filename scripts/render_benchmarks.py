@@ -241,7 +241,10 @@ def render(results, doc, images):
     w("`duty_cycle_light/<name>` (`benchmarks/light_bench.cpp`, the model in")
     w("`benchmarks/light/light_ins.hpp`): 13 states, 5 inputs, four sin/cos per predict, the")
     w("analytic F (identity and 15 entries), diagonal Q and R, dt = 0.01, and a GNSS fix of")
-    w("position and horizontal velocity whose H is a 5 × 13 selection. The model costs little")
+    w("position and horizontal velocity whose H is a 5 × 13 selection. The model declares that")
+    w("structure (F's and Q's `kf::sparsity`, H a `kf::selection`; docs/writing-a-model.md):")
+    w("kf's filters use it, the hand-written baselines multiply the dense matrices, as a user's")
+    w("own filter would. The model costs little")
     w(f"(f {fmt_time(cpu(m, 'native', 'model_light/f'))}, F "
       f"{fmt_time(cpu(m, 'native', 'model_light/F'))}, native), so the table measures the filters'")
     w("algebra and checks. Each filter is compared with the baseline of its family.")

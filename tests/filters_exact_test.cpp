@@ -376,3 +376,157 @@ TEST_CASE("kf::selection stands for the rows of the identity it selects") {
   static_assert(!kf::selection_of<H, 3, 3>);  // index 3 is not below 3
   static_assert(!kf::selection_of<H, 2, 5>);  // three rows, not two
 }
+
+// ---------------------------------------------------------------------------------------------
+// A process model may declare which entries of F may be nonzero (kf/sparsity.hpp); kf::ekf then
+// forms F P Fᵀ + Q from them alone, and refuses an F that breaks the declaration.
+
+namespace {
+
+/// Position and velocity in 3-D: p⁺ = p + dt v, v⁺ = 0.99 v, with v_x also driven by v_y: F is
+/// the identity's pattern plus four entries. A 7th state is forgotten at each step (F(6, 6) = 0,
+/// a declared entry that happens to be zero) and renewed by Q.
+constexpr auto cv_pattern = kf::sparsity<7, 7>::identity().with({{0, 3}, {1, 4}, {2, 5}, {3, 4}});
+
+struct dense_cv : linear_process<7> {
+  dense_cv() {
+    A.setZero();
+    A.topLeftCorner<6, 6>().setIdentity();
+    A(0, 3) = A(1, 4) = A(2, 5) = 0.1;
+    A(3, 3) = A(4, 4) = A(5, 5) = 0.99;
+    A(3, 4) = 0.05;
+    // Q: white acceleration (the position–velocity terms off the diagonal) and a forgotten state.
+    Qd.setZero();
+    for (int i = 0; i < 3; ++i) {
+      Qd(i, i) = 1e-3 / 3;
+      Qd(i, i + 3) = Qd(i + 3, i) = 1e-2 / 2;
+      Qd(i + 3, i + 3) = 1e-1;
+    }
+    Qd(6, 6) = 1.0;
+  }
+};
+
+/// The same model with F's and Q's patterns declared.
+struct sparse_cv : dense_cv {
+  static constexpr auto F_sparsity = cv_pattern;
+  static constexpr auto Q_sparsity =
+      kf::sparsity<7, 7>::identity().with({{0, 3}, {3, 0}, {1, 4}, {4, 1}, {2, 5}, {5, 2}});
+};
+
+static_assert(kf::declares_F_sparsity<sparse_cv> && kf::declares_Q_sparsity<sparse_cv>);
+
+/// A pattern with blocks and a row without nonzeros (row 6).
+constexpr auto holed_pattern =
+    kf::sparsity<7, 7>::none()
+        .with({{0, 0}, {1, 1}, {2, 2}, {3, 3}, {0, 3}, {1, 4}, {2, 5}, {3, 4}, {5, 0}})
+        .with_block(4, 0, 2, 3)
+        .with({{4, 4}, {5, 5}});
+static_assert(!kf::declares_F_sparsity<dense_cv>);
+
+}  // namespace
+
+TEST_CASE("kf::sparsity says which entries may be nonzero") {
+  constexpr auto p = kf::sparsity<3, 4>::none().with({{0, 1}}).with_block(1, 2, 2, 2);
+  static_assert(p.count() == 5);
+  static_assert(p.at(0, 1) && !p.at(0, 0) && p.at(1, 2) && p.at(2, 3) && !p.at(1, 1));
+  static_assert(p.count_in_row(0) == 1 && p.count_in_row(1) == 2);
+  static_assert(kf::sparsity<2, 2>::identity().count() == 2);
+  static_assert(kf::sparsity<2, 3>::dense().count() == 6);
+  static_assert(cv_pattern.count() == 11 && cv_pattern.count_in_row(6) == 1);
+  // Compressed rows: row 0's columns are 0 and 3, in order.
+  constexpr const auto& rows = kf::detail::compressed_rows<cv_pattern>::value;
+  static_assert(rows.start[0] == 0 && rows.start[1] == 2 && rows.column[0] == 0 &&
+                rows.column[1] == 3 && rows.start[7] == 11);
+}
+
+TEST_CASE("F P Fᵀ + Q from F's declared nonzeros is the dense product, exactly symmetric") {
+  // Random F inside a pattern with blocks and an empty row, random SPD P and symmetric Q. Each
+  // entry of a sum of n products rounds by at most about n ε of the sum of the products' magnitudes
+  // (|F| |P| |F|ᵀ + |Q|): the bound, with n = 7 terms a pass and two passes.
+  static_assert(holed_pattern.count_in_row(6) == 0 && holed_pattern.count() == 16);
+  constexpr double bound = 2 * 7 * std::numeric_limits<double>::epsilon();
+  kf::random_generator rng(23);
+  for (int trial = 0; trial < 20; ++trial) {
+    kf::matrix<7, 7> F = kf::matrix<7, 7>::Zero();
+    const kf::matrix<7, 7> values = random_matrix<7, 7>(rng);
+    for (int r = 0; r < 7; ++r)
+      for (int c = 0; c < 7; ++c)
+        if (holed_pattern.at(r, c)) F(r, c) = values(r, c);
+    const kf::matrix<7, 7> G = random_matrix<7, 7>(rng);
+    const kf::matrix<7, 7> P = G * G.transpose() + 0.1 * kf::matrix<7, 7>::Identity();
+    const kf::matrix<7, 7> B = random_matrix<7, 7>(rng);
+    const kf::matrix<7, 7> Q = 0.5 * (B + B.transpose());
+    const kf::matrix<7, 7> dense = F * P * F.transpose() + Q;
+    const kf::matrix<7, 7> sparse = kf::detail::sparse_sandwich_plus<holed_pattern>(F, P, Q);
+    const kf::matrix<7, 7> scale =
+        F.cwiseAbs() * P.cwiseAbs() * F.cwiseAbs().transpose() + Q.cwiseAbs();
+    CHECK(((sparse - dense).cwiseAbs().array() <= bound * scale.array()).all());
+    CHECK(sparse == sparse.transpose());
+    CHECK(kf::detail::finite_and_zero_outside<holed_pattern>(F));
+    F(6, 0) = 1e-300;  // one entry outside, however small
+    CHECK_FALSE(kf::detail::finite_and_zero_outside<holed_pattern>(F));
+  }
+}
+
+TEST_CASE("kf::ekf with F's sparsity declared is the filter of the dense F, to rounding") {
+  // The sparse and the dense F P Fᵀ are the same sums in another order: the two filters agree
+  // to a few ε of P's scale after 50 steps (1e-12 relative, the speed issue's bound).
+  const kf::vector<7> x0 = kf::vector<7>::LinSpaced(7, -1.0, 1.0);
+  const kf::matrix<7, 7> P0 = kf::vector<7>::Constant(2.0).asDiagonal();
+  kf::ekf dense{dense_cv{}, x0, P0};
+  kf::ekf sparse{sparse_cv{}, x0, P0};
+  linear_measurement<7, 2> position;
+  position.Hm(0, 0) = position.Hm(1, 1) = 1.0;
+  position.Rm = 0.01 * kf::matrix<2, 2>::Identity();
+  for (int k = 0; k < 50; ++k) {
+    REQUIRE(dense.predict(0.1));
+    REQUIRE(sparse.predict(0.1));
+    CHECK(sparse.P() == sparse.P().transpose());
+    if (k % 5 == 4) {
+      const kf::vector<2> z{std::sin(0.1 * k), std::cos(0.1 * k)};
+      REQUIRE(dense.update(position, z));
+      REQUIRE(sparse.update(position, z));
+    }
+  }
+  CHECK(near(sparse.x(), dense.x(), 1e-15, 1e-12));
+  CHECK(near(sparse.P(), dense.P(), 1e-15, 1e-12));
+}
+
+TEST_CASE("an F or a Q that breaks its declared sparsity is refused and the filter is unchanged") {
+  const kf::vector<7> x0 = kf::vector<7>::Constant(0.5);
+  const kf::matrix<7, 7> P0 = kf::matrix<7, 7>::Identity();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  struct step_case {
+    bool in_F;  // the entry is F's, else Q's (Q's entry set on both sides: Q stays symmetric)
+    int row, col;
+    double value;
+    kf::status expected;
+  };
+  for (const auto& c : {step_case{true, 0, 1, 1e-9, kf::status::outside_declared_sparsity},
+                        step_case{true, 6, 0, 1.0, kf::status::outside_declared_sparsity},
+                        step_case{true, 0, 1, nan, kf::status::non_finite_model},
+                        step_case{true, 0, 3, nan, kf::status::non_finite_model},
+                        step_case{false, 0, 1, 1e-9, kf::status::outside_declared_sparsity},
+                        step_case{false, 0, 1, nan, kf::status::non_finite_model},
+                        step_case{false, 0, 3, 1.0, kf::status::not_positive_definite}}) {
+    CAPTURE(c.in_F);
+    CAPTURE(c.row);
+    CAPTURE(c.col);
+    sparse_cv model;
+    if (c.in_F) {
+      model.A(c.row, c.col) = c.value;
+    } else {
+      model.Qd(c.row, c.col) = model.Qd(c.col, c.row) = c.value;  // 1.0 at (0, 3): indefinite
+    }
+    kf::ekf filter{model, x0, P0};
+    CHECK(filter.predict(0.1).status == c.expected);
+    CHECK(bitwise_equal(filter.x(), x0));
+    CHECK(bitwise_equal(filter.P(), P0));
+    if (!c.in_F) {  // the UKF checks Q with its pattern too
+      kf::ukf unscented{model, x0, P0};
+      CHECK(unscented.predict(0.1).status == c.expected);
+      CHECK(bitwise_equal(unscented.x(), x0));
+      CHECK(bitwise_equal(unscented.P(), P0));
+    }
+  }
+}

@@ -9,14 +9,16 @@
 //   f      φ⁺ = φ + dt (ω_x − b_gx), θ⁺ = θ + dt (ω_y − b_gy), ψ⁺ = ψ + dt (ω_z − b_gz)/cos θ,
 //          with a = f_x − b_f: v_N⁺ = v_N + dt a cos θ cos ψ, v_E⁺ = v_E + dt a cos θ sin ψ,
 //          v_D⁺ = v_D + dt (f_z + g − a sin θ), p⁺ = p + dt v; the biases are random walks.
-// Four sin/cos per step, the analytic F (I plus 15 entries), diagonal Q (white noise densities
-// times dt), and the fix of a GNSS receiver: position and horizontal velocity, H a 5 × 13
-// selection, diagonal R. It is not the hydrofoil's physics, only its shape.
+// Four sin/cos per step, the analytic F (I plus 15 entries, declared as its kf::sparsity), diagonal
+// Q (white noise densities times dt, declared diagonal too), and the fix of a GNSS receiver:
+// position and horizontal velocity, H a 5 × 13 selection, diagonal R. It is not the hydrofoil's
+// physics, only its shape.
 #pragma once
 
 #include <cmath>
 
 #include "kf/selection.hpp"
+#include "kf/sparsity.hpp"
 #include "kf/types.hpp"
 
 namespace kf_bench {
@@ -50,6 +52,26 @@ struct light_ins {
     next[pD] += dt * x[vD];
     return next;
   }
+
+  // F's nonzeros, as F below writes them (kf::ekf forms F P Fᵀ from these alone).
+  static constexpr auto F_sparsity = kf::sparsity<size, size>::identity().with({{phi, bgx},
+                                                                                {theta, bgy},
+                                                                                {psi, theta},
+                                                                                {psi, bgz},
+                                                                                {vN, theta},
+                                                                                {vN, psi},
+                                                                                {vN, bf},
+                                                                                {vE, theta},
+                                                                                {vE, psi},
+                                                                                {vE, bf},
+                                                                                {vD, theta},
+                                                                                {vD, bf},
+                                                                                {pN, vN},
+                                                                                {pE, vE},
+                                                                                {pD, vD}});
+
+  // Q is diagonal (Q below): kf::ekf and kf::ukf test its symmetry on no pair at all.
+  static constexpr auto Q_sparsity = kf::sparsity<size, size>::identity();
 
   covariance F(const state& x, const input& u, double dt) const {
     const double st = std::sin(x[theta]), ct = std::cos(x[theta]);

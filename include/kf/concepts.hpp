@@ -13,6 +13,7 @@
 
 #include "kf/dual.hpp"
 #include "kf/selection.hpp"
+#include "kf/sparsity.hpp"
 #include "kf/types.hpp"
 
 namespace kf {
@@ -144,6 +145,32 @@ concept has_transition_jacobian = declares_state<M> &&
       requires(const M& m, const state_of<M>& x, const input_of<M>& u, scalar_of<state_of<M>> dt) {
         { m.F(x, u, dt) } -> fixed_shape_of<tangent_dim<M>, tangent_dim<M>, scalar_of<state_of<M>>>;
       }));
+
+/// The model has a member named F_sparsity (of any type: declares_F_sparsity checks it).
+template <class M>
+concept names_F_sparsity = requires {
+  M::F_sparsity;
+};
+
+/// `static constexpr kf::sparsity<K, K> F_sparsity`: which entries of F may be nonzero, K the
+/// error space's dimension (kf/sparsity.hpp). kf::ekf then forms F P Fᵀ from them alone.
+template <class M>
+concept declares_F_sparsity = declares_state<M> && names_F_sparsity<M> &&
+    std::same_as<std::remove_cvref_t<decltype(M::F_sparsity)>,
+                 sparsity<tangent_dim<M>, tangent_dim<M>>>;
+
+/// The model has a member named Q_sparsity (of any type: declares_Q_sparsity checks it).
+template <class M>
+concept names_Q_sparsity = requires {
+  M::Q_sparsity;
+};
+
+/// `static constexpr kf::sparsity<K, K> Q_sparsity`: which entries of Q may be nonzero
+/// (kf/sparsity.hpp). kf::ekf and kf::ukf then test Q's symmetry on those entries alone.
+template <class M>
+concept declares_Q_sparsity = declares_state<M> && names_Q_sparsity<M> &&
+    std::same_as<std::remove_cvref_t<decltype(M::Q_sparsity)>,
+                 sparsity<tangent_dim<M>, tangent_dim<M>>>;
 
 /// `kf::transition<N> linearize(const state& x, double dt) const` (or `linearize(x, u, dt)`):
 /// f(x), F and Q of one step together, for models whose three share work. Optional: the EKFs

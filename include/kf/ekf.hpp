@@ -24,11 +24,16 @@ template <class Process>
 struct filter_traits<ekf<Process>>
     : detail::traits_of<Process, void, covariance_storage::covariance> {
   static constexpr const char* name = "kf::ekf";  ///< the filter's name in messages
+  /// With a declared F_sparsity (Q_sparsity) the time update checks F (Q) itself, its
+  /// finiteness and its zeros together.
+  static constexpr bool checks_F = declares_F_sparsity<Process>;
+  static constexpr bool checks_Q = declares_Q_sparsity<Process>;  ///< as checks_F, for Q
 };
 
 /// The extended Kalman filter over a process model (see docs/writing-a-model.md).
 ///
-/// predict: x⁻ = f(x, u, dt), P⁻ = F P Fᵀ + Q with F = ∂f/∂x at x.
+/// predict: x⁻ = f(x, u, dt), P⁻ = F P Fᵀ + Q with F = ∂f/∂x at x (from F's nonzeros alone when
+///          the model declares them: a `static constexpr kf::sparsity<N, N> F_sparsity`).
 /// update:  y = z ⊖ h(x⁻), S = H P⁻ Hᵀ + R, K = P⁻ Hᵀ S⁻¹, x = x⁻ ⊞ K y,
 ///          P = (I − K H) P⁻ (I − K H)ᵀ + K R Kᵀ (Joseph form: symmetric and positive
 ///          semi-definite for any K, which the short form P = (I − K H) P⁻ is not), evaluated
@@ -56,10 +61,21 @@ class ekf : public detail::filter_shell<ekf<Process>> {
 
  private:
   status time_update(const typename shell::linearized_step& step, state& x, covariance& P) const {
-    if (!detail::is_psd(step.Q)) return status::not_positive_definite;
+    if constexpr (declares_F_sparsity<Process>) {
+      // F finite and zero outside its declared nonzeros, one pass (the shell has checked f(x));
+      // an F that breaks the declaration is refused, not multiplied without its extra entries.
+      // Then F P Fᵀ + Q from the declared nonzeros alone, exactly symmetric.
+      if (!detail::finite_and_zero_outside<Process::F_sparsity>(step.F))
+        return detail::finite(step.F) ? status::outside_declared_sparsity
+                                      : status::non_finite_model;
+      if (const status s = this->process_noise_status(step.Q); s != status::accepted) return s;
+      P = detail::sparse_sandwich_plus<Process::F_sparsity>(step.F, this->P(), step.Q);
+    } else {
+      if (const status s = this->process_noise_status(step.Q); s != status::accepted) return s;
+      P = detail::sandwich(step.F, this->P());
+      detail::add_symmetrized(P, step.Q);
+    }
     x = step.x;
-    P = detail::sandwich(step.F, this->P()) + step.Q;
-    detail::symmetrize(P);
     // F P Fᵀ + Q is positive semi-definite in exact arithmetic, but a singular F with Q = 0 leaves
     // a zero variance and a nearly singular P can round to a negative one: the shell's commit
     // refuses either, as no update may start from it.

@@ -2,7 +2,8 @@
 // kf: header-only Kalman filters on Eigen. This umbrella header brings in everything public:
 // the four filters (ekf, ukf, sr_ekf, sr_ukf), the covariance-health guard, their smoothers
 // (RTS, unscented RTS, fixed-lag), the model concepts, states on manifolds (kf/manifold.hpp's
-// pieces, kf/so3.hpp's rotations), automatic and numeric Jacobians, noise
+// pieces, kf/so3.hpp's rotations), the structure a model declares (kf::selection,
+// kf::sparsity), automatic and numeric Jacobians, noise
 // discretisation, the chi-square helpers, the Monte Carlo runner, observability and the error
 // budget. See docs/ for how to use them. Not kf/consistency.hpp, which needs Boost.Math
 // (docs/analysis.md): include it yourself.
@@ -29,6 +30,7 @@
 #include "kf/selection.hpp"
 #include "kf/sigma_points.hpp"
 #include "kf/so3.hpp"
+#include "kf/sparsity.hpp"
 #include "kf/sr_ekf.hpp"
 #include "kf/sr_ukf.hpp"
 #include "kf/types.hpp"

@@ -27,6 +27,11 @@ enum class status {
   /// dt is not a finite positive number (NaN, ±Inf, 0 or negative): a time step is its own kind
   /// of bad input, most often a clock that went backwards or repeated a stamp.
   invalid_time_step,
+  /// F or Q has a nonzero entry where the process model's F_sparsity or Q_sparsity
+  /// (kf/sparsity.hpp) says it has none: the model broke its promise, and the filter that relies
+  /// on it (kf::ekf for F, kf::ekf and kf::ukf for Q) refuses the predict rather than drop the
+  /// entry.
+  outside_declared_sparsity,
 };
 
 /// A short English name of a status, for logs and JSON.
@@ -50,6 +55,8 @@ constexpr std::string_view to_string(status s) noexcept {
       return "gated";
     case status::invalid_time_step:
       return "invalid_time_step";
+    case status::outside_declared_sparsity:
+      return "outside_declared_sparsity";
   }
   return "unknown";
 }

@@ -25,6 +25,9 @@ template <class Process, class Scheme>
 struct filter_traits<ukf<Process, Scheme>>
     : detail::traits_of<Process, Scheme, covariance_storage::covariance_and_factor> {
   static constexpr const char* name = "kf::ukf";  ///< the filter's name in messages
+  /// With a declared Q_sparsity the time update checks Q itself, its finiteness and its zeros
+  /// together (the shell checks the propagated points).
+  static constexpr bool checks_Q = declares_Q_sparsity<Process>;
 };
 
 /// The unscented Kalman filter over a process model (Julier & Uhlmann 1997; Wan & van der Merwe
@@ -74,11 +77,11 @@ class ukf : public detail::filter_shell<ukf<Process, Scheme>> {
   status time_update(const Propagated& propagated, state& x, covariance& P) const {
     const auto& X = propagated.X;
     const auto& Q = propagated.Q;
-    if (!detail::is_psd(Q)) return status::not_positive_definite;
+    if (const status s = this->process_noise_status(Q); s != status::accepted) return s;
     matrix<N, points, scalar> dX;
     this->ut_.mean_and_deviations(this->model_, X, x, dX);
-    P = detail::weighted_outer(dX, this->weights().Wc) + Q;
-    detail::symmetrize(P);
+    P = detail::weighted_outer(dX, this->weights().Wc);
+    detail::add_symmetrized(P, Q);
     return status::accepted;
   }
 

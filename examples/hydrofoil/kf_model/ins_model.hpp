@@ -18,6 +18,7 @@
 #include "hydrofoil/spec/frames.hpp"
 #include "hydrofoil/spec/sensor_table.hpp"
 #include "kf/dual.hpp"
+#include "kf/sparsity.hpp"
 #include "kf/types.hpp"
 
 namespace hydrofoil {
@@ -333,6 +334,10 @@ struct ins_model {
     return Q_from(start_of(x, u.previous), dt);
   }
 
+  /// Q's nonzeros (Q_from below): the diagonal and the velocity block; kf::ekf and kf::ukf test
+  /// Q's symmetry on the velocity block's three pairs alone, and refuse a Q with another nonzero.
+  static constexpr auto Q_sparsity = kf::sparsity<size, size>::identity().with_block(vN, vN, 3, 3);
+
   /// Q from the block start s.
   kf::matrix<size, size> Q_from(const block_start<double>& s, double dt) const {
     const vec3 N2{table.acc_x.N * table.acc_x.N, table.acc_y.N * table.acc_y.N,
@@ -365,6 +370,28 @@ struct ins_model {
 /// of automatic differentiation, so this is the cheaper EKF/SR-EKF of the same system: the
 /// benchmarks' `kf_ekf` against the AD `kf_ekf_ad`, at 100 Hz (one sample per block).
 struct ins_model_analytic : ins_model {
+  /// F_d's nonzeros (F_from below): the identity; the heading row from heading, trim, the gyro
+  /// bias and, through the roll coupling kᵀ, K, v_N and v_E; the velocity rows from K, heading,
+  /// trim, the accelerometer biases and the coupling's columns; latitude, height and longitude
+  /// from their velocities. 43 of 169 entries: kf::ekf forms F P Fᵀ from these alone, and
+  /// refuses a step whose F has another nonzero (so the hydrofoil's tests would catch a term
+  /// added to F_from and not here).
+  static constexpr auto F_sparsity = [] {
+    using ix = error_model::index;
+    return kf::sparsity<size, size>::identity()
+        .with({{ix::dpsi, ix::dK},
+               {ix::dpsi, ix::dtheta},
+               {ix::dpsi, ix::dvN},
+               {ix::dpsi, ix::dvE},
+               {ix::dpsi, ix::bwz},
+               {ix::dphi, ix::dvN},
+               {ix::dh, ix::dvh},
+               {ix::dlambda, ix::dvE}})
+        .with_block(ix::dvN, ix::dK, 3, 4)    // K, heading, trim, v_N
+        .with_block(ix::dvN, ix::dvE, 3, 1)   // v_E (the coupling)
+        .with_block(ix::dvN, ix::bWx, 3, 3);  // the accelerometer biases
+  }();
+
   /// F_d = I + S F_c S dt with F_c = F_article + F[:, theta] kᵀ (error_model::F, coupled), the
   /// non-zero f_ij written out from one set of sines and cosines: it runs in every predict, and
   /// error_model::F's matrix products and repeated trigonometry cost more than the filter step.

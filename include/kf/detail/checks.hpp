@@ -8,6 +8,7 @@
 #include <type_traits>
 
 #include "kf/detail/cholesky.hpp"
+#include "kf/detail/products.hpp"
 #include "kf/types.hpp"
 
 namespace kf::detail {
@@ -72,24 +73,69 @@ bool plausible_covariance(const Eigen::MatrixBase<Derived>& A) {
   return ok;
 }
 
-/// Symmetric positive semi-definite within rounding, as a process noise Q must be: plausible, and
-/// either diagonally dominant (Aⱼⱼ ≥ Σᵢ≠ⱼ |Aᵢⱼ| in every column: PSD by Gershgorin's theorem, an
-/// O(N²) test without square roots that settles a diagonal or nearly diagonal Q) or factored by a
-/// Cholesky whose pivots are nowhere clearly negative (psd_cholesky). It runs in every predict of
-/// the covariance forms, so the cheap test comes first (the checks/is_psd_* benchmarks of
-/// benchmarks/linear_bench.cpp measure both; docs/benchmarks.md).
+/// For a symmetric A with a non-negative diagonal: diagonally dominant (2 Aᵢᵢ ≥ Σⱼ |Aᵢⱼ| in every
+/// row, PSD by Gershgorin's theorem; the row sums are whole-column vector additions in two
+/// independent chains), or else factored by a Cholesky whose pivots are nowhere clearly negative.
 template <class Scalar, int N>
-bool is_psd(const matrix<N, N, Scalar>& A) {
-  if (!finite(A) || !plausible_covariance(A)) return false;
-  bool dominant = true;  // accumulated without early exits, so that the loop vectorises
-  for (int j = 0; j < N; ++j) {
-    Scalar off = Scalar(0);
-    for (int i = 0; i < N; ++i) off += i == j ? Scalar(0) : std::abs(A(i, j));
-    dominant &= A(j, j) >= off;
+bool dominant_or_psd_cholesky(const matrix<N, N, Scalar>& A) {
+  vector<N, Scalar> even = A.col(0).cwiseAbs();
+  vector<N, Scalar> odd = vector<N, Scalar>::Zero();
+  for (int j = 1; j + 1 < N; j += 2) {
+    odd += A.col(j).cwiseAbs();
+    even += A.col(j + 1).cwiseAbs();
   }
-  if (dominant) return true;
+  if constexpr (N % 2 == 0) odd += A.col(N - 1).cwiseAbs();
+  if (((Scalar(2) * A.diagonal() - (even + odd)).array() >= Scalar(0)).all()) return true;
   matrix<N, N, Scalar> L;
   return psd_cholesky(A, L);
+}
+
+/// Symmetric positive semi-definite within rounding, as a process noise Q must be, for a finite A
+/// (the filters have checked it with the rest of the step): plausible, and either diagonally
+/// dominant (2 Aᵢᵢ ≥ Σⱼ |Aᵢⱼ| in every row: PSD by Gershgorin's theorem, an O(N²) test without
+/// square roots that settles a diagonal or nearly diagonal Q) or factored by a Cholesky whose
+/// pivots are nowhere clearly negative (psd_cholesky). It runs in every predict of the covariance
+/// forms, so the cheap test comes first (the checks/is_psd_* benchmarks of
+/// benchmarks/linear_bench.cpp measure both tests; docs/benchmarks.md).
+template <class Scalar, int N>
+bool is_psd_of_finite(const matrix<N, N, Scalar>& A) {
+  return plausible_covariance(A) && dominant_or_psd_cholesky(A);
+}
+
+/// is_psd_of_finite for an A that is finite and zero outside Pattern (finite_and_zero_outside
+/// has said so): the symmetry test compares only the pairs the pattern can hold (none for a
+/// diagonal Q), then the same row-sum and Cholesky tests.
+template <auto Pattern, class Scalar, int N>
+bool is_psd_with_pattern(const matrix<N, N, Scalar>& A) {
+  const Scalar tol = Scalar(64) * std::numeric_limits<Scalar>::epsilon();
+  bool ok = (A.diagonal().array() >= Scalar(0)).all();
+  using pairs = symmetric_pairs<Pattern>;
+  for (int n = 0; n < pairs::count; ++n) {
+    const auto [i, j] = pairs::value[static_cast<std::size_t>(n)];
+    const Scalar d = A(i, j) - A(j, i);
+    ok &= d * d <= (tol * tol) * (A(i, i) * A(j, j));
+  }
+  return ok && dominant_or_psd_cholesky(A);
+}
+
+/// Finite, symmetric positive semi-definite within rounding (is_psd_of_finite).
+template <class Scalar, int N>
+bool is_psd(const matrix<N, N, Scalar>& A) {
+  return finite(A) && is_psd_of_finite(A);
+}
+
+/// (A + Aᵀ)/2 + (Q + Qᵀ)/2 in place, in one pass over the pairs (i, j): F P Fᵀ's rounding
+/// asymmetry removed and Q added.
+template <class Scalar, int N>
+void add_symmetrized(matrix<N, N, Scalar>& A, const matrix<N, N, Scalar>& Q) {
+  for (int j = 0; j < N; ++j) {
+    A(j, j) += Q(j, j);
+    for (int i = j + 1; i < N; ++i) {
+      const Scalar s = (A(i, j) + A(j, i)) / 2 + (Q(i, j) + Q(j, i)) / 2;
+      A(i, j) = s;
+      A(j, i) = s;
+    }
+  }
 }
 
 /// Symmetric positive definite: symmetric to a relative tolerance and a successful Cholesky.

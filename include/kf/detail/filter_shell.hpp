@@ -55,10 +55,22 @@ struct traits_of {
   static constexpr bool square_root = Storage == covariance_storage::factor;
 };
 
-/// f(x), F and Q of a linearising filter's step are usable: every entry finite.
+/// f(x), F and Q of a linearising filter's step are usable: every entry finite. F and Q in one
+/// sum of F·0 + Q·0 (one pass and one reduction instead of two; see finite in checks.hpp).
 template <int N, class Scalar, int K>
 bool finite(const transition<N, Scalar, K>& t) {
-  return finite(t.x) && finite(t.F) && finite(t.Q);
+  return finite(t.x) && (t.F.array() * Scalar(0) + t.Q.array() * Scalar(0)).sum() == Scalar(0);
+}
+
+/// A filter's traits flag checks_F (first) or checks_Q, false when it has none.
+template <class Traits>
+constexpr bool checks_flag(bool F) {
+  if (F) {
+    if constexpr (requires { Traits::checks_F; }) return Traits::checks_F;
+  } else {
+    if constexpr (requires { Traits::checks_Q; }) return Traits::checks_Q;
+  }
+  return false;
 }
 
 template <class Derived>
@@ -203,6 +215,20 @@ class filter_shell {
   const auto& weights() const requires unscented { return ut_.weights(); }
 
  protected:
+  /// Q positive semi-definite: with its declared pattern when the model has one (Q_sparsity:
+  /// finite and zero outside it, checked here, then symmetric on the pattern's pairs), else
+  /// is_psd_of_finite (Q's finiteness checked by usable). For the covariance forms' time updates.
+  status process_noise_status(const covariance& Q) const {
+    if constexpr (declares_Q_sparsity<process_type>) {
+      if (!finite_and_zero_outside<process_type::Q_sparsity>(Q))
+        return finite(Q) ? status::outside_declared_sparsity : status::non_finite_model;
+      return is_psd_with_pattern<process_type::Q_sparsity>(Q) ? status::accepted
+                                                              : status::not_positive_definite;
+    } else {
+      return is_psd_of_finite(Q) ? status::accepted : status::not_positive_definite;
+    }
+  }
+
   /// Starts from x0 and P0. Throws std::invalid_argument, naming the filter, if an option is out
   /// of range, x0 is not finite or P0 is not symmetric positive definite.
   filter_shell(process_type model, const state& x0, const covariance& P0,
@@ -313,6 +339,22 @@ class filter_shell {
     }
   }
 
+  /// The model's output for a step finite, except what the filter checks itself with a declared
+  /// pattern (traits checks_F: kf::ekf checks F; checks_Q: kf::ekf and kf::ukf check Q).
+  template <class Evaluated>
+  static bool usable(const Evaluated& evaluated) {
+    constexpr bool own_F = checks_flag<traits>(true);
+    constexpr bool own_Q = checks_flag<traits>(false);
+    if constexpr (!unscented && (own_F || own_Q)) {
+      return finite(evaluated.x) && (own_F || finite(evaluated.F)) &&
+             (own_Q || finite(evaluated.Q));
+    } else if constexpr (unscented && own_Q) {
+      return finite(evaluated.X);
+    } else {
+      return finite(evaluated);
+    }
+  }
+
   predict_result propagate(const input& u, scalar dt) {
     if constexpr (!model_valid) {
       return {};  // the model's mistake is reported by its check; nothing more is compiled
@@ -325,7 +367,7 @@ class filter_shell {
     if (!valid_dt(dt)) return {status::invalid_time_step};
     if (!all_finite(u)) return {status::non_finite_input};
     const auto evaluated = evaluate_process(u, dt);
-    if (!finite(evaluated)) return {status::non_finite_model};
+    if (!usable(evaluated)) return {status::non_finite_model};
     state x;
     covariance C;
     const status s = self().time_update(evaluated, x, C);

@@ -11,8 +11,12 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
+#include <cstddef>
 #include <type_traits>
+#include <utility>
 
+#include "kf/sparsity.hpp"
 #include "kf/types.hpp"
 
 namespace kf::detail {
@@ -126,6 +130,118 @@ matrix<N, N, Scalar> joseph_posterior(const matrix<N, N, Scalar>& P, const matri
       posterior(i, j) = posterior(j, i) = (P(i, j) + P(j, i)) / 2 + (E(i, j) + E(j, i));
   }
   return posterior;
+}
+
+/// The nonzeros of a kf::sparsity row by row (compressed rows): the columns of row r are
+/// column[start[r]] … column[start[r + 1] − 1], in increasing order.
+template <auto Pattern>
+struct compressed_rows {
+  static constexpr int rows = Pattern.rows;
+  static constexpr int count = Pattern.count();
+  struct table {
+    std::array<int, rows + 1> start{};
+    std::array<int, (count > 0 ? count : 1)> column{};
+  };
+  static constexpr table make() {
+    table t;
+    int n = 0;
+    for (int r = 0; r < rows; ++r) {
+      t.start[static_cast<std::size_t>(r)] = n;
+      for (int c = 0; c < Pattern.cols; ++c)
+        if (Pattern.at(r, c)) t.column[static_cast<std::size_t>(n++)] = c;
+    }
+    t.start[static_cast<std::size_t>(rows)] = n;
+    return t;
+  }
+  static constexpr table value = make();
+};
+
+/// Every entry of A finite, and zero outside Pattern: one vectorised sum of |A| over the entries
+/// outside (a mask of the pattern's complement) plus A·0 over all (see finite in checks.hpp),
+/// zero exactly when both hold.
+template <auto Pattern, class Scalar, int R, int C>
+bool finite_and_zero_outside(const matrix<R, C, Scalar>& A) {
+  static const matrix<R, C, Scalar> outside = [] {
+    matrix<R, C, Scalar> m;
+    for (int r = 0; r < R; ++r)
+      for (int c = 0; c < C; ++c) m(r, c) = Pattern.at(r, c) ? Scalar(0) : Scalar(1);
+    return m;
+  }();
+  return (A.array().abs() * outside.array() + A.array() * Scalar(0)).sum() == Scalar(0);
+}
+
+/// The pairs (i, j), i > j, where Pattern holds (i, j) or (j, i): the entries a symmetry test of
+/// a matrix with that pattern must compare (elsewhere both are zero).
+template <auto Pattern>
+struct symmetric_pairs {
+  static constexpr int count = [] {
+    int n = 0;
+    for (int i = 0; i < Pattern.rows; ++i)
+      for (int j = 0; j < i; ++j) n += (Pattern.at(i, j) || Pattern.at(j, i)) ? 1 : 0;
+    return n;
+  }();
+  static constexpr auto value = [] {
+    std::array<std::pair<int, int>, (count > 0 ? count : 1)> pairs{};
+    std::size_t n = 0;
+    for (int i = 0; i < Pattern.rows; ++i)
+      for (int j = 0; j < i; ++j)
+        if (Pattern.at(i, j) || Pattern.at(j, i)) pairs[n++] = {i, j};
+    return pairs;
+  }();
+};
+
+/// Column i of B = P Fᵀ: Σ F(i, m) P's column m over row i's nonzeros m, one vector expression
+/// (P symmetric: P's column m is its row m).
+template <auto Pattern, int Row, class Scalar, int N, std::size_t... n>
+void sparse_times_transpose_column(const matrix<N, N, Scalar>& F, const matrix<N, N, Scalar>& P,
+                                   matrix<N, N, Scalar>& B, std::index_sequence<n...>) {
+  constexpr const auto& t = compressed_rows<Pattern>::value;
+  constexpr std::size_t begin = static_cast<std::size_t>(t.start[static_cast<std::size_t>(Row)]);
+  if constexpr (sizeof...(n) == 0)
+    B.col(Row).setZero();
+  else
+    B.col(Row) = ((F(Row, t.column[begin + n]) * P.col(t.column[begin + n])) + ...);
+}
+
+/// Row i of the lower triangle of F B + Q: Σ F(i, m) B(m, k) over row i's nonzeros m, for k ≤ i,
+/// mirrored to (k, i).
+template <auto Pattern, int Row, class Scalar, int N, std::size_t... n>
+void sparse_times_row(const matrix<N, N, Scalar>& F, const matrix<N, N, Scalar>& B,
+                      const matrix<N, N, Scalar>& Q, matrix<N, N, Scalar>& out,
+                      std::index_sequence<n...>) {
+  constexpr const auto& t = compressed_rows<Pattern>::value;
+  constexpr std::size_t begin = static_cast<std::size_t>(t.start[static_cast<std::size_t>(Row)]);
+  [[maybe_unused]] const Scalar f[sizeof...(n) + 1] = {F(Row, t.column[begin + n])..., Scalar(0)};
+  for (int k = 0; k <= Row; ++k) {
+    const Scalar s = (Q(Row, k) + ... + (f[n] * B(t.column[begin + n], k)));
+    out(Row, k) = s;
+    out(k, Row) = s;
+  }
+}
+
+/// F P Fᵀ + Q from the nonzeros of F alone (F's entries outside Pattern are zeros), for P and Q
+/// symmetric: B = P Fᵀ a column at a time (whole vector operations), then the lower triangle of
+/// F B + Q an entry at a time, mirrored; the loops over the nonzeros are unrolled at compile time.
+/// With n nonzeros that is N n + n N / 2 multiply-adds on average instead of 2 N³ (at N = 13 with
+/// F = I plus 15 entries: about 550 against 4 400), and the result is exactly symmetric, Q taken
+/// from its lower triangle.
+template <auto Pattern, class Scalar, int N>
+matrix<N, N, Scalar> sparse_sandwich_plus(const matrix<N, N, Scalar>& F,
+                                          const matrix<N, N, Scalar>& P,
+                                          const matrix<N, N, Scalar>& Q) {
+  static_assert(Pattern.rows == N && Pattern.cols == N, "the pattern is F's, N × N");
+  matrix<N, N, Scalar> B;
+  matrix<N, N, Scalar> out;
+  [&]<std::size_t... row>(std::index_sequence<row...>) {
+    (sparse_times_transpose_column<Pattern, int(row)>(
+         F, P, B, std::make_index_sequence<Pattern.count_in_row(int(row))>{}),
+     ...);
+    (sparse_times_row<Pattern, int(row)>(
+         F, B, Q, out, std::make_index_sequence<Pattern.count_in_row(int(row))>{}),
+     ...);
+  }
+  (std::make_index_sequence<N>{});
+  return out;
 }
 
 }  // namespace kf::detail

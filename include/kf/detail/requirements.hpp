@@ -115,6 +115,16 @@ constexpr bool check_process_model() {
                   "x, double dt) const` (or `Q(x, u, dt)` with an input); "
                   "kf::discretize_van_loan builds it from a continuous model");
     constexpr bool jacobian_fits = !declares_any_F<Process> || has_transition_jacobian<Process>;
+    constexpr bool sparsity_fits = !names_F_sparsity<Process> || declares_F_sparsity<Process>;
+    static_assert(sparsity_fits,
+                  "kf: the process model's `F_sparsity` must be a `static constexpr "
+                  "kf::sparsity<K, K> F_sparsity = ...;` with K the size of F (the state's, or the "
+                  "tangent's on a manifold): which entries of F may be nonzero (kf/sparsity.hpp)");
+    constexpr bool noise_sparsity_fits = !names_Q_sparsity<Process> || declares_Q_sparsity<Process>;
+    static_assert(noise_sparsity_fits,
+                  "kf: the process model's `Q_sparsity` must be a `static constexpr "
+                  "kf::sparsity<K, K> Q_sparsity = ...;` with K the size of Q (the state's, or the "
+                  "tangent's on a manifold): which entries of Q may be nonzero (kf/sparsity.hpp)");
     if constexpr (declares_tangent<Process>) {
       constexpr bool manifold_fits =
           (has_manifold_operations<Process> && boxplus_takes_tangent<Process>()) ||
@@ -130,13 +140,14 @@ constexpr bool check_process_model() {
                     "with K the tangent's size (the Jacobian of the error, ∂[f(x ⊞ δ) ⊟ f(x)]/∂δ) "
                     "and the state's scalar");
       return has_transition<Process> && has_process_noise<Process> && manifold_fits &&
-             jacobian_fits;
+             jacobian_fits && sparsity_fits && noise_sparsity_fits;
     } else {
       static_assert(jacobian_fits,
                     "kf: the process model's `F` must return a kf::matrix<N, N> with N the state's "
                     "size and the state's scalar (its RowsAtCompileTime and ColsAtCompileTime are "
                     "checked)");
-      return has_transition<Process> && has_process_noise<Process> && jacobian_fits;
+      return has_transition<Process> && has_process_noise<Process> && jacobian_fits &&
+             sparsity_fits && noise_sparsity_fits;
     }
   }
 }
