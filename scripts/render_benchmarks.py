@@ -368,6 +368,24 @@ def render(results, doc, images):
           "is a 26 × 13 Householder QR whose 13 reflections are sequential; it could also take a "
           "model's square root of Q instead of factoring Q every step.")
         w("")
+    lp = cpu(m, "native", "predict_light/kf_ekf")
+    lu = cpu(m, "native", "update_light/kf_ekf")
+    if lp and lu:
+        w("**On the light model** the EKF predict is "
+          f"{fmt_time(lp)} with F's and Q's structure declared (`kf::sparsity`; 640 ns on "
+          "2026-12-18 before it, with a dense F P Fᵀ, Q's symmetry tested pair by pair and the "
+          "checks in separate passes). A perf profile of it (2026-12-18, native) splits it into "
+          "the model (f, F, Q and their four sin/cos: about a quarter), F P Fᵀ + Q from F's 28 "
+          "nonzeros (a fifth), the checks that F and Q are finite and zero outside their patterns "
+          "(two masked sums over 169 entries, a fifth: each is a chain of dependent vector "
+          "additions), the commit's check of the new P and its copies (a quarter), and Q's "
+          "Gershgorin test (7 %). The update is "
+          f"{fmt_time(lu)} against the 400 ns target: the multiplied-out Joseph form (a fifth), "
+          "the commit (an eighth), the 5 × 5 Cholesky of S (an eighth: five square roots and "
+          "divisions in a dependent chain; a square-root-free LDLᵀ order measured 20 % faster in "
+          "isolation) and the gain's column solve (a tenth). The square-root filters' ratios grew "
+          "because the EKF got faster; their own time updates did not change.")
+        w("")
     w("Heap allocations per duty cycle (counted by interposing `malloc` in the benchmark binary):")
     w("")
     w("| filter | allocations per duty cycle |")
