@@ -1,6 +1,10 @@
 # kf's benchmarks (Google Benchmark). CTest runs each binary once as a smoke test: it must run;
 # it is not timed. Speed is measured by ./scripts/bench, never by a test.
 find_package(benchmark REQUIRED)
+# CI's Release stage (preset release-apps) builds linear_bench at its smallest size and the
+# flagships' 13 only (N = 6 and 30 are most of its compile time, 229 of the stage's 1 276 s of
+# g++ jobs): the smoke test proves the code compiles and runs; ./scripts/bench builds every size.
+option(KF_BENCHMARK_SMOKE "linear_bench at N = 2 and 13 only (a smoke build)" OFF)
 
 # The hydrofoil benchmarks run the example's model (examples/hydrofoil), and gnss_ins_bench the
 # GNSS/INS's passes (examples/gnss_ins), so they exist with the examples.
@@ -19,6 +23,9 @@ foreach(source ${bench_sources})
   if(name STREQUAL "linear_bench")  # one translation unit per filter (sr_ukf: two), in parallel
     target_sources(${name} PRIVATE linear/ekf.cpp linear/ukf.cpp linear/sr_ekf.cpp linear/sr_ukf.cpp
                                    linear/sr_ukf_large.cpp)
+    if(KF_BENCHMARK_SMOKE)
+      target_compile_definitions(${name} PRIVATE KF_BENCHMARK_SMOKE)
+    endif()
   endif()
   target_link_libraries(${name} PRIVATE kf::kf kf_warnings benchmark::benchmark benchmark::benchmark_main)
   if(name MATCHES "^(hydrofoil|scenario)_bench$")

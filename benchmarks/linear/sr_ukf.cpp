@@ -12,4 +12,6 @@ using sr_ukf = kf::sr_ukf<P>;
 }  // namespace
 
 KF_LINEAR_FILTER_BENCH(sr_ukf, 2);
+#ifndef KF_BENCHMARK_SMOKE  // CI's smoke build: 2 here and 13 in sr_ukf_large.cpp
 KF_LINEAR_FILTER_BENCH(sr_ukf, 6);
+#endif

@@ -10,4 +10,6 @@ using sr_ukf = kf::sr_ukf<P>;
 }  // namespace
 
 KF_LINEAR_FILTER_BENCH(sr_ukf, 13);
+#ifndef KF_BENCHMARK_SMOKE  // CI's smoke build: 2 and 13
 KF_LINEAR_FILTER_BENCH(sr_ukf, 30);
+#endif

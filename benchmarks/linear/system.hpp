@@ -122,10 +122,16 @@ void linear_update(benchmark::State& st) {
   BENCHMARK(kf_linear_bench::linear_predict<filter, N>) \
       ->Name("linear_predict/kf_" #filter "/" #N);      \
   BENCHMARK(kf_linear_bench::linear_update<filter, N>)->Name("linear_update/kf_" #filter "/" #N)
+#ifndef KF_BENCHMARK_SMOKE
 #define KF_LINEAR_FILTER_BENCHES(filter) \
   KF_LINEAR_FILTER_BENCH(filter, 2);     \
   KF_LINEAR_FILTER_BENCH(filter, 6);     \
   KF_LINEAR_FILTER_BENCH(filter, 13);    \
   KF_LINEAR_FILTER_BENCH(filter, 30)
+#else  // CI's smoke build (benchmarks/CMakeLists.txt): the smallest size and the flagships' 13
+#define KF_LINEAR_FILTER_BENCHES(filter) \
+  KF_LINEAR_FILTER_BENCH(filter, 2);     \
+  KF_LINEAR_FILTER_BENCH(filter, 13)
+#endif
 
 }  // namespace kf_linear_bench
