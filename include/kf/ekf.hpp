@@ -65,9 +65,9 @@ class ekf : public detail::filter_shell<ekf<Process>> {
       // F finite and zero outside its declared nonzeros, one pass (the shell has checked f(x));
       // an F that breaks the declaration is refused, not multiplied without its extra entries.
       // Then F P Fᵀ + Q from the declared nonzeros alone, exactly symmetric.
-      if (!detail::finite_and_zero_outside<Process::F_sparsity>(step.F))
-        return detail::finite(step.F) ? status::outside_declared_sparsity
-                                      : status::non_finite_model;
+      if (const status s = detail::pattern_status<Process::F_sparsity>(step.F);
+          s != status::accepted)
+        return s;
       if (const status s = this->process_noise_status(step.Q); s != status::accepted) return s;
       P = detail::sparse_sandwich_plus<Process::F_sparsity>(step.F, this->P(), step.Q);
     } else {

@@ -62,15 +62,23 @@ bool finite(const transition<N, Scalar, K>& t) {
   return finite(t.x) && (t.F.array() * Scalar(0) + t.Q.array() * Scalar(0)).sum() == Scalar(0);
 }
 
-/// A filter's traits flag checks_F (first) or checks_Q, false when it has none.
+/// A filter's traits say it checks F (checks_F) or Q (checks_Q) itself; false when they say
+/// nothing.
 template <class Traits>
-constexpr bool checks_flag(bool F) {
-  if (F) {
-    if constexpr (requires { Traits::checks_F; }) return Traits::checks_F;
-  } else {
-    if constexpr (requires { Traits::checks_Q; }) return Traits::checks_Q;
-  }
-  return false;
+inline constexpr bool checks_F_itself = requires {
+  requires Traits::checks_F;
+};
+template <class Traits>
+inline constexpr bool checks_Q_itself = requires {
+  requires Traits::checks_Q;
+};
+
+/// A matrix with a declared pattern usable: accepted when it is finite and zero outside Pattern,
+/// outside_declared_sparsity when it is finite and is not, non_finite_model otherwise.
+template <auto Pattern, class Scalar, int N>
+status pattern_status(const matrix<N, N, Scalar>& A) {
+  if (finite_and_zero_outside<Pattern>(A)) return status::accepted;
+  return finite(A) ? status::outside_declared_sparsity : status::non_finite_model;
 }
 
 template <class Derived>
@@ -220,8 +228,8 @@ class filter_shell {
   /// is_psd_of_finite (Q's finiteness checked by usable). For the covariance forms' time updates.
   status process_noise_status(const covariance& Q) const {
     if constexpr (declares_Q_sparsity<process_type>) {
-      if (!finite_and_zero_outside<process_type::Q_sparsity>(Q))
-        return finite(Q) ? status::outside_declared_sparsity : status::non_finite_model;
+      if (const status s = pattern_status<process_type::Q_sparsity>(Q); s != status::accepted)
+        return s;
       return is_psd_with_pattern<process_type::Q_sparsity>(Q) ? status::accepted
                                                               : status::not_positive_definite;
     } else {
@@ -343,8 +351,8 @@ class filter_shell {
   /// pattern (traits checks_F: kf::ekf checks F; checks_Q: kf::ekf and kf::ukf check Q).
   template <class Evaluated>
   static bool usable(const Evaluated& evaluated) {
-    constexpr bool own_F = checks_flag<traits>(true);
-    constexpr bool own_Q = checks_flag<traits>(false);
+    constexpr bool own_F = checks_F_itself<traits>;
+    constexpr bool own_Q = checks_Q_itself<traits>;
     if constexpr (!unscented && (own_F || own_Q)) {
       return finite(evaluated.x) && (own_F || finite(evaluated.F)) &&
              (own_Q || finite(evaluated.Q));
