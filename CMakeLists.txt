@@ -53,6 +53,12 @@ if(KF_BUILD_TESTS OR KF_BUILD_EXAMPLES OR KF_BUILD_BENCHMARKS OR KF_BUILD_FUZZER
   # Warnings for kf's own programs only: never on the exported target, so users choose theirs.
   add_library(kf_warnings INTERFACE)
   target_compile_options(kf_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Werror)
+  # kf/simd.hpp needs xsimd (Debian's header-only libxsimd-dev); kf::kf does not, so only kf's
+  # programs that batch link kf_xsimd. Its headers alone are used: bookworm's xsimdConfig.cmake
+  # makes its target link a library `xtl` that nothing provides.
+  find_path(KF_XSIMD_INCLUDE_DIR xsimd/xsimd.hpp REQUIRED DOC "xsimd's headers (libxsimd-dev)")
+  add_library(kf_xsimd INTERFACE)
+  target_include_directories(kf_xsimd SYSTEM INTERFACE ${KF_XSIMD_INCLUDE_DIR})
 endif()
 
 if(KF_BUILD_TESTS)

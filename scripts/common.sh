@@ -11,7 +11,7 @@ kf_die() {
 # libclang-rt-dev: clang's runtime libraries, libFuzzer among them (scripts/fuzz); clang itself
 # only recommends it. doxygen: the API reference and its test (docs/api.md).
 KF_PACKAGES=(cmake ninja-build g++ clang pkg-config libeigen3-dev doctest-dev libbenchmark-dev
-  libcli11-dev nlohmann-json3-dev libboost-dev python3-matplotlib clang-format libclang-rt-dev
+  libcli11-dev nlohmann-json3-dev libboost-dev libxsimd-dev python3-matplotlib clang-format libclang-rt-dev
   doxygen)
 
 kf_ensure_packages() {

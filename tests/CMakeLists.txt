@@ -48,6 +48,7 @@ if(KF_BUILD_LIBRARY_TESTS)
   target_sources(filters_exact_test PRIVATE filters_exact_n6.cpp filters_exact_n13.cpp)
   target_sources(unscented_test PRIVATE unscented_stacked.cpp unscented_sr_ukf.cpp
                                         unscented_robustness.cpp)
+  target_link_libraries(unscented_test PRIVATE kf_xsimd)  # kf/simd.hpp's batched f
   # The bad-input matrix test compares its outcomes with the tables of docs/robustness.md; its
   # float table is a second unit.
   target_sources(filters_robustness_test PRIVATE filters_robustness_float.cpp)

@@ -9,6 +9,7 @@
 // (docs/building.md measures it).
 #include <cmath>
 #include <kf/sigma_points.hpp>
+#include <kf/simd.hpp>
 #include <kf/sr_ukf.hpp>
 #include <kf/ukf.hpp>
 #include <numbers>
@@ -246,6 +247,114 @@ TEST_CASE(
   CHECK(mean_err_ut < mean_err_lin / 100);
   CHECK(cov_err_ut < cov_err_lin);
   CHECK(cov_err_k < cov_err_lin);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Sigma points evaluated together: f_batch and kf::in_lanes.
+
+namespace {
+
+// f_batch against f: the same operations, xsimd's sin and cos for libm's (each within an ulp or
+// two of the exact value), over one step of a pendulum.
+constexpr double batch_rel_tol = 1e-14;
+// Two filter runs whose predicted points differ by that much: 40 steps of the unscented filters'
+// well-conditioned algebra keep the difference within a few hundred ulps.
+constexpr double batched_filter_rel_tol = 1e-12;
+
+/// A pendulum whose length is a state: a template f with sin, cos and a division, so that every
+/// lane does work a libm call would.
+struct pendulum {
+  using state = kf::vector<3>;  // angle, rate, length
+  template <class T>
+  kf::vector<3, T> f(const kf::vector<3, T>& x, double dt) const {
+    using std::cos, std::sin;
+    const T a = -9.81 * sin(x[0]) / x[2] - 0.1 * x[1] * cos(x[0]);
+    return {x[0] + dt * x[1] + 0.5 * dt * dt * a, x[1] + dt * a, x[2]};
+  }
+  kf::matrix<3, 3> Q(const state&, double dt) const {
+    return kf::vector<3>{1e-6, 1e-3, 1e-8}.asDiagonal() * dt;
+  }
+};
+
+/// The same pendulum with f over all points at once, written by kf::in_lanes; it counts its
+/// calls, so that the test sees the filters take it.
+struct batched_pendulum : pendulum {
+  int* calls = nullptr;
+  template <int P>
+  kf::matrix<3, P> f_batch(const kf::matrix<3, P>& points, double dt) const {
+    ++*calls;
+    return kf::in_lanes(points, [&](const auto& x) { return f(x, dt); });
+  }
+};
+
+/// The angle, measured.
+struct angle_sensor {
+  using state = kf::vector<3>;
+  using measurement = kf::vector<1>;
+  measurement h(const state& x) const { return measurement{x[0]}; }
+  kf::matrix<1, 1> R(const state&) const { return kf::matrix<1, 1>::Constant(1e-4); }
+};
+
+/// in_lanes(points, f) column by column against f, for a column count C.
+template <int C>
+double in_lanes_error(std::uint64_t seed) {
+  kf::random_generator rng(seed);
+  kf::matrix<3, C> points = kf::testing::random_matrix<3, C>(rng);
+  points.row(2).array() = points.row(2).array().abs() + 0.5;  // lengths away from zero
+  const pendulum model;
+  const kf::matrix<3, C> batched =
+      kf::in_lanes(points, [&](const auto& x) { return model.f(x, 0.01); });
+  double worst = 0;
+  for (int i = 0; i < C; ++i) {
+    const kf::vector<3> y = model.f(kf::vector<3>(points.col(i)), 0.01);
+    worst = std::max(worst, relative_distance(kf::vector<3>(batched.col(i)), y));
+  }
+  return worst;
+}
+
+/// ukf or sr_ukf on the batched pendulum against the same filter on the scalar one: 40
+/// predicts, a fix of the angle every fourth.
+template <class ScalarFilter, class BatchedFilter>
+void check_batched_filter_equals_scalar() {
+  int calls = 0;
+  batched_pendulum batched;
+  batched.calls = &calls;
+  const kf::vector<3> x0{0.3, 0.0, 1.2};
+  const kf::matrix<3, 3> P0 = kf::vector<3>{0.01, 0.04, 0.001}.asDiagonal();
+  ScalarFilter scalar_filter{pendulum{}, x0, P0};
+  BatchedFilter batched_filter{batched, x0, P0};
+  for (int k = 0; k < 40; ++k) {
+    REQUIRE(scalar_filter.predict(0.05).status == kf::status::accepted);
+    REQUIRE(batched_filter.predict(0.05).status == kf::status::accepted);
+    if (k % 4 == 3) {
+      const kf::vector<1> z{0.3 * std::cos(0.2 * k)};
+      REQUIRE(scalar_filter.update(angle_sensor{}, z).status == kf::status::accepted);
+      REQUIRE(batched_filter.update(angle_sensor{}, z).status == kf::status::accepted);
+    }
+  }
+  CHECK(calls == 40);  // every predict took the batch, and only the predicts
+  CHECK(relative_distance(batched_filter.x(), scalar_filter.x()) <= batched_filter_rel_tol);
+  CHECK(relative_distance(batched_filter.P(), scalar_filter.P()) <= batched_filter_rel_tol);
+  CHECK(relative_distance(scalar_filter.x(), x0) > 0.1);  // the run moved: the check is not idle
+}
+
+}  // namespace
+
+TEST_CASE("kf::in_lanes is f at every column, whatever the batch width divides") {
+  // 1 column (one partial batch), 7 (a model's 2N + 1 at N = 3), 8 and 16 (whole AVX-512
+  // batches), 27 (the hydrofoil's points): the padding lanes are dropped.
+  static_assert(kf::has_batched_transition<batched_pendulum, 7>);
+  static_assert(!kf::has_batched_transition<pendulum, 7>);
+  CHECK(in_lanes_error<1>(1) <= batch_rel_tol);
+  CHECK(in_lanes_error<7>(2) <= batch_rel_tol);
+  CHECK(in_lanes_error<8>(3) <= batch_rel_tol);
+  CHECK(in_lanes_error<16>(4) <= batch_rel_tol);
+  CHECK(in_lanes_error<27>(5) <= batch_rel_tol);
+}
+
+TEST_CASE("ukf and sr_ukf take a model's f_batch, and give what f point by point gives") {
+  check_batched_filter_equals_scalar<kf::ukf<pendulum>, kf::ukf<batched_pendulum>>();
+  check_batched_filter_equals_scalar<kf::sr_ukf<pendulum>, kf::sr_ukf<batched_pendulum>>();
 }
 
 // ---------------------------------------------------------------------------------------------

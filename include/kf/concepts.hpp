@@ -132,6 +132,32 @@ concept has_transition =
     declares_state<M> && detail::f_callable<M, state_of<M>, scalar_of<state_of<M>>, state_dim<M>,
                                             scalar_of<state_of<M>>>;
 
+/// The model has a member named f_batch: a function, or a template over the number of points
+/// (has_batched_transition checks its signature).
+template <class M, int Points>
+concept names_f_batch = requires {
+  &M::f_batch;
+}
+|| requires { &M::template f_batch<Points>; };
+
+/// `kf::matrix<N, P> f_batch(const kf::matrix<N, P>& points, double dt) const` (or
+/// `f_batch(points, u, dt)` with an input), for P = the filter's number of sigma points, usually a
+/// `template <int P>`: f at every column of points at once (column i of the result is f of
+/// column i). kf::ukf and kf::sr_ukf then call it instead of f point by point; kf/simd.hpp runs a
+/// template f over SIMD lanes this way.
+template <class M, int Points>
+concept has_batched_transition = declares_state<M> &&
+    ((!declares_input<M> &&
+      requires(const M& m, const matrix<state_dim<M>, Points, scalar_of<state_of<M>>>& X,
+               scalar_of<state_of<M>> dt) {
+        { m.f_batch(X, dt) } -> fixed_shape_of<state_dim<M>, Points, scalar_of<state_of<M>>>;
+      }) ||
+     (declares_input<M> &&
+      requires(const M& m, const matrix<state_dim<M>, Points, scalar_of<state_of<M>>>& X,
+               const input_of<M>& u, scalar_of<state_of<M>> dt) {
+        { m.f_batch(X, u, dt) } -> fixed_shape_of<state_dim<M>, Points, scalar_of<state_of<M>>>;
+      }));
+
 /// `kf::matrix<N, N> F(const state& x, double dt) const` (or `F(x, u, dt)`): the analytic Jacobian.
 /// On a manifold (a declared tangent) it is K × K, the Jacobian of the error:
 /// ∂[f(x ⊞ δ) ⊟ f(x)]/∂δ at δ = 0.

@@ -6,7 +6,8 @@
 // kf::sparsity), automatic and numeric Jacobians, noise
 // discretisation, the chi-square helpers, the Monte Carlo runner, observability and the error
 // budget. See docs/ for how to use them. Not kf/consistency.hpp, which needs Boost.Math
-// (docs/analysis.md): include it yourself.
+// (docs/analysis.md), nor kf/simd.hpp, which needs xsimd (a model's f over SIMD lanes,
+// docs/writing-a-model.md): include them yourself.
 #pragma once
 
 #include "kf/autodiff.hpp"

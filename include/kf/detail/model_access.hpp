@@ -24,6 +24,19 @@ auto call_f(const Process& m, const X& x, const input_of<Process>& u,
   }
 }
 
+/// f_batch(X, dt) or f_batch(X, u, dt): f at every column of X (has_batched_transition).
+template <class Process, int Points>
+matrix<state_dim<Process>, Points, scalar_of<state_of<Process>>> call_f_batch(
+    const Process& m, const matrix<state_dim<Process>, Points, scalar_of<state_of<Process>>>& X,
+    const input_of<Process>& u, scalar_of<state_of<Process>> dt) {
+  if constexpr (declares_input<Process>) {
+    return m.f_batch(X, u, dt);
+  } else {
+    (void)u;
+    return m.f_batch(X, dt);
+  }
+}
+
 /// Q(x, dt) or Q(x, u, dt).
 template <class Process>
 matrix<tangent_dim<Process>, tangent_dim<Process>, scalar_of<state_of<Process>>> call_Q(

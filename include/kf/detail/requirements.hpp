@@ -319,6 +319,19 @@ constexpr bool check_filter_process() {
   }
   if constexpr (std::is_void_v<Scheme>) {
     return !process_model<Process> || linearizable_process_model<Process>;
+  } else if constexpr (sigma_point_scheme_for<Scheme, dim<safe_tangent<Process>>> &&
+                       process_model<Process>) {
+    // A batched f the filter would silently pass over (a wrong signature) is a mistake to name:
+    // the model's author meant the points to be evaluated together.
+    constexpr int points = Scheme::template count<dim<safe_tangent<Process>>>;
+    constexpr bool batch_fits =
+        !names_f_batch<Process, points> || has_batched_transition<Process, points>;
+    static_assert(batch_fits,
+                  "kf::ukf and kf::sr_ukf: the process model's `f_batch` must be `template <int "
+                  "P> kf::matrix<N, P> f_batch(const kf::matrix<N, P>& points, double dt) const` "
+                  "(or `f_batch(points, u, dt)` with an input), returning f of every column of "
+                  "points; kf::in_lanes (kf/simd.hpp) writes it from a template f");
+    return batch_fits;
   } else {
     return sigma_point_scheme_for<Scheme, dim<safe_tangent<Process>>>;
   }

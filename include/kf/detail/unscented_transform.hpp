@@ -62,13 +62,18 @@ class unscented_transform {
   const Scheme& scheme() const { return scheme_; }
   const weights_type& weights() const { return w_; }
 
-  /// χ = the sigma points of (x, L L ᵀ), through f: X = f(χ, u, dt), and Q(x, u, dt).
+  /// χ = the sigma points of (x, L L ᵀ), through f: X = f(χ, u, dt), and Q(x, u, dt). A model
+  /// with f_batch takes all the points in one call (has_batched_transition).
   sigma_propagation<N, points, scalar, K> propagate(const Process& model, const state& x,
                                                     const matrix<K, K, scalar>& L,
                                                     const input_of<Process>& u, scalar dt) const {
     sigma_propagation<N, points, scalar, K> p;
     p.chi = sigma_points(w_, x, L, plus(model));
-    for (int i = 0; i < points; ++i) p.X.col(i) = call_f(model, state(p.chi.col(i)), u, dt);
+    if constexpr (has_batched_transition<Process, points>) {
+      p.X = call_f_batch(model, p.chi, u, dt);
+    } else {
+      for (int i = 0; i < points; ++i) p.X.col(i) = call_f(model, state(p.chi.col(i)), u, dt);
+    }
     p.Q = call_Q(model, x, u, dt);
     return p;
   }
