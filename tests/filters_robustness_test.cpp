@@ -275,6 +275,65 @@ TEST_CASE("the Householder triangularisation does not overflow below DBL_MAX") {
   }
 }
 
+namespace {
+
+/// The QR of [D; Lᵀ] that uses the triangle (kf::sr_ekf's and kf::sr_ukf's time updates) against
+/// the dense QR of the same stacked pre-array: the same factor, entry by entry, when the
+/// pre-array has full rank (the factor with a non-negative diagonal is then unique); otherwise
+/// the same T Tᵀ.
+template <int Rows, int N>
+void check_triangle_qr(const kf::matrix<Rows, N>& D, const kf::matrix<N, N>& L,
+                       bool full_rank = true) {
+  kf::matrix<Rows + N, N> pre;
+  pre.template topRows<Rows>() = D;
+  pre.template bottomRows<N>() = L.transpose();
+  const kf::matrix<N, N> dense = kf::detail::lower_triangularize(pre);
+  const kf::matrix<N, N> structured = kf::detail::lower_triangularize_with_factor(D, L);
+  // Both are backward-stable QRs of one well-conditioned pre-array (a few dozen roundings per
+  // entry), and their factors agree to that, relative to the pre-array's largest entry.
+  const double scale = pre.cwiseAbs().maxCoeff();
+  CHECK(structured.allFinite());
+  if (full_rank) {
+    CHECK((structured - dense).cwiseAbs().maxCoeff() <= 1e-13 * scale);
+  } else {
+    const double unit = scale > 0 ? scale : 1.0;  // no overflow in T Tᵀ
+    const kf::matrix<N, N> a = structured / unit, b = dense / unit;
+    CHECK((a * a.transpose() - b * b.transpose()).cwiseAbs().maxCoeff() <= 1e-13);
+  }
+  CHECK(structured.isLowerTriangular(0.0));
+  CHECK((structured.diagonal().array() >= 0.0).all());
+}
+
+}  // namespace
+
+TEST_CASE("the QR that starts from a triangle equals the dense QR of the stacked pre-array") {
+  kf::random_generator rng(31);
+  for (int trial = 0; trial < 20; ++trial) {
+    CAPTURE(trial);
+    const kf::matrix<13, 13> L_full = random_spd<13>(rng).llt().matrixL();
+    const kf::matrix<13, 13> FS = kf::testing::random_matrix<13, 13>(rng);
+    const kf::matrix<26, 13> deviations = kf::testing::random_matrix<26, 13>(rng);
+    check_triangle_qr<13, 13>(FS, L_full);          // kf::sr_ekf's [F S, √Q]ᵀ
+    check_triangle_qr<26, 13>(deviations, L_full);  // kf::sr_ukf's 26 deviations and √Q
+    kf::matrix<13, 13> L_diagonal = L_full.diagonal().asDiagonal();
+    check_triangle_qr<13, 13>(FS, L_diagonal);  // a diagonal Q
+    L_diagonal(4, 4) = 0.0;                     // a semi-definite Q: a zero pivot
+    check_triangle_qr<13, 13>(FS, L_diagonal);
+  }
+  // A column that is zero in both blocks (a state with no uncertainty and no noise) is skipped, as
+  // by the dense QR (the factor is then one of many: the same T Tᵀ); and the scaling keeps huge
+  // and tiny pre-arrays finite.
+  kf::matrix<3, 3> D{{1.0, 0.0, 2.0}, {0.5, 0.0, -1.0}, {0.0, 0.0, 3.0}};
+  const kf::matrix<3, 3> L{{2.0, 0.0, 0.0}, {0.0, 0.0, 0.0}, {1.0, 0.0, 0.5}};
+  check_triangle_qr<3, 3>(D, L, false);
+  D(1, 1) = 0.25;  // now of full rank
+  for (const double b : {1.0, 1e154, 1e300, 1e-160, 1e-300}) {
+    CAPTURE(b);
+    check_triangle_qr<3, 3>(kf::matrix<3, 3>(b * D), kf::matrix<3, 3>(b * L));
+  }
+  check_triangle_qr<3, 3>(kf::matrix<3, 3>::Zero(), kf::matrix<3, 3>::Zero(), false);
+}
+
 TEST_CASE_TEMPLATE("a filter can be reset to a new x and P, and refuses a bad one", Variant,
                    KF_ALL_VARIANTS) {
   using filter_type = typename Variant::template filter<constant_velocity>;

@@ -180,10 +180,9 @@ class backward_step {
       if (!sqrt_Q) return status::not_positive_definite;
       const covariance& S = filtered.stored();
       const covariance FS = F * S;
-      matrix<2 * N, N, scalar> pre;
-      pre.template topRows<N>() = FS.transpose();
-      pre.template bottomRows<N>() = sqrt_Q->transpose();
-      const covariance S_pred = lower_triangularize(pre);
+      // [F S, √Q]ᵀ as kf::sr_ekf triangularises it, √Qᵀ the triangle it starts from.
+      const covariance S_pred =
+          lower_triangularize_with_factor(covariance(FS.transpose()), *sqrt_Q);
       if (!S_pred.allFinite()) return status::non_finite_model;
       if (!usable_factor(S_pred)) return status::not_positive_definite;
       // Pxx⁻ᵀ = F P_k = (F S) Sᵀ.
@@ -237,7 +236,7 @@ class backward_step {
       const auto sqrt_Q = psd_square_root(Q);
       if (!sqrt_Q) return status::not_positive_definite;
       const auto& steps = sigma_.steps;
-      covariance S_pred = steps.triangularize(dY, *sqrt_Q);
+      covariance S_pred = steps.triangularize_with_factor(dY, *sqrt_Q);
       if (!(S_pred.diagonal().array() > scalar(0)).all()) return status::not_positive_definite;
       if (const status s = steps.center_update(S_pred, tangent(dY.col(0))); s != status::accepted)
         return s;

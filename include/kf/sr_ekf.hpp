@@ -44,15 +44,13 @@ class sr_ekf : public detail::filter_shell<sr_ekf<Process>> {
       : shell(std::move(model), x0, P0, options) {}
 
  private:
-  /// S⁻ from the pre-array [F S, √Q]ᵀ.
+  /// S⁻ from the pre-array [F S, √Q]ᵀ, whose lower block √Qᵀ is triangular already.
   status time_update(const typename shell::linearized_step& step, state& x, covariance& S) const {
     const auto sqrt_Q = detail::psd_square_root(step.Q);
     if (!sqrt_Q) return status::not_positive_definite;
-    matrix<2 * N, N, scalar> pre;
-    pre.template topRows<N>() = detail::product(step.F, this->sqrt_P()).transpose();
-    pre.template bottomRows<N>() = sqrt_Q->transpose();
+    const covariance FS_t = detail::product(step.F, this->sqrt_P()).transpose();
     x = step.x;
-    S = detail::lower_triangularize(pre);
+    S = detail::lower_triangularize_with_factor(FS_t, *sqrt_Q);
     return status::accepted;
   }
 

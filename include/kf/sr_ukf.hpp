@@ -104,7 +104,7 @@ class sr_ukf : public detail::filter_shell<sr_ukf<Process, Scheme>> {
     if (!sqrt_Q) return status::not_positive_definite;
     matrix<N, points, scalar> dX;
     this->ut_.mean_and_deviations(this->model_, X, x, dX);
-    S = steps_.triangularize(dX, *sqrt_Q);
+    S = steps_.triangularize_with_factor(dX, *sqrt_Q);
     // A factor whose S Sᵀ overflows is out before the centre term, which would only fail on it.
     if (!detail::finite(S) || !detail::finite(S.rowwise().squaredNorm()))
       return status::non_finite_model;
@@ -124,7 +124,7 @@ class sr_ukf : public detail::filter_shell<sr_ukf<Process, Scheme>> {
       return s == status::accepted ? check_posterior(S, dX) : s;
     }
 
-    matrix<M, M, scalar> Syy = steps_.triangularize(dZ, sqrt_R);
+    matrix<M, M, scalar> Syy = steps_.triangularize_with_factor(dZ, sqrt_R);
     if (!detail::finite(Syy)) return status::non_finite_model;  // before the centre term
     if (const status s = steps_.center_update(Syy, meas(dZ.col(0))); s != status::accepted)
       return s;

@@ -137,4 +137,62 @@ matrix<Cols, Cols, Scalar> householder_lower_factor(const matrix<InputRows, Cols
   return T;
 }
 
+/// The lower-triangular T (Cols × Cols, non-negative diagonal) with T Tᵀ = Dᵀ D + L Lᵀ, for a
+/// dense D (Rows × Cols) and a lower-triangular L (a Cholesky factor: √Q, √R): the QR of the
+/// pre-array [D; Lᵀ] as householder_lower_factor computes it, using the triangle it starts from.
+/// Lᵀ is upper triangular, so when the reflector of column j is formed, that column holds below
+/// the rows of R already made only row j of the triangle and D's rows: the reflector is those
+/// Rows + 1 entries, where a dense QR's spans the Rows + Cols − j rows not yet reduced, and rows
+/// j + 1 … of the triangle stay as they are until their turn. The triangle's rows become R's in
+/// place. At Rows = Cols = 13 (kf::sr_ekf's [F S, √Q]ᵀ) a reflector is 14 entries (16 padded)
+/// instead of 26 − j (32 padded); at 26 deviations (kf::sr_ukf) 27 (32) instead of 39 − j (40).
+template <class Scalar, int InputRows, int Cols>
+matrix<Cols, Cols, Scalar> householder_lower_factor_with_triangle(
+    const matrix<InputRows, Cols, Scalar>& D, const matrix<Cols, Cols, Scalar>& L) {
+  // D's rows padded with zeros to the SIMD width, as in householder_lower_factor.
+  constexpr int width = Eigen::internal::packet_traits<Scalar>::size;
+  constexpr int Rows = (InputRows + width - 1) / width * width;
+  matrix<Rows, Cols, Scalar> A;
+  A.template topRows<InputRows>() = D;
+  if constexpr (Rows > InputRows) A.template bottomRows<Rows - InputRows>().setZero();
+  matrix<Cols, Cols, Scalar> R = L.transpose().template triangularView<Eigen::Upper>();
+  vector<Rows, Scalar> u;
+  for (int j = 0; j < Cols; ++j) {
+    // The reflector of the column (R(j, j), A(:, j)), scaled as in householder_lower_factor:
+    // u = (u₀, u_A) with u₀ = sign(r₀)√(1 + r) and u_A = â/(‖â‖√(1 + r)).
+    const Scalar r0 = R(j, j);
+    const Scalar scale = std::max(std::abs(r0), A.col(j).cwiseAbs().maxCoeff());
+    if (scale == Scalar(0)) continue;
+    Scalar s0;
+    if (scale >= std::numeric_limits<Scalar>::min()) {
+      const Scalar inverse = Scalar(1) / scale;
+      u = A.col(j) * inverse;
+      s0 = r0 * inverse;
+    } else {
+      u = A.col(j) / scale;  // 1/scale would overflow: a subnormal column
+      s0 = r0 / scale;
+    }
+    const Scalar scaled_norm = std::sqrt(s0 * s0 + u.squaredNorm());
+    const Scalar alpha = r0 > Scalar(0) ? -scale * scaled_norm : scale * scaled_norm;
+    const Scalar root = std::sqrt(Scalar(1) + std::abs(s0) / scaled_norm);
+    u *= Scalar(1) / (scaled_norm * root);
+    const Scalar u0 = r0 > Scalar(0) ? root : -root;
+    // (I − u uᵀ) on the columns right of j: row j of R and the columns of A.
+    std::array<Scalar, Cols> w{};
+    for (int k = j + 1; k < Cols; ++k)
+      w[static_cast<std::size_t>(k)] = u0 * R(j, k) + u.dot(A.col(k));
+    for (int k = j + 1; k < Cols; ++k) {
+      R(j, k) -= w[static_cast<std::size_t>(k)] * u0;
+      A.col(k) -= w[static_cast<std::size_t>(k)] * u;
+    }
+    R(j, j) = alpha;
+  }
+  matrix<Cols, Cols, Scalar> T = matrix<Cols, Cols, Scalar>::Zero();
+  for (int i = 0; i < Cols; ++i) {
+    const Scalar sign = R(i, i) < Scalar(0) ? Scalar(-1) : Scalar(1);
+    for (int k = i; k < Cols; ++k) T(k, i) = sign * R(i, k);
+  }
+  return T;
+}
+
 }  // namespace kf::detail

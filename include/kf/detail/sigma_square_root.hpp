@@ -47,6 +47,16 @@ class sigma_square_root {
     return lower_triangularize(pre);
   }
 
+  /// triangularize with B = L, a lower-triangular factor (√Q, √R): T Tᵀ = Σ Wcᵢ Dᵢ Dᵢᵀ + L Lᵀ by a
+  /// QR that uses the triangle Lᵀ the pre-array starts from (lower_triangularize_with_factor).
+  template <int R>
+  matrix<R, R, Scalar> triangularize_with_factor(const matrix<R, Points, Scalar>& D,
+                                                 const matrix<R, R, Scalar>& L) const {
+    matrix<Points - offset, R, Scalar> pre;
+    for (int i = offset; i < Points; ++i) pre.row(i - offset) = sqrt_Wc_[i] * D.col(i).transpose();
+    return lower_triangularize_with_factor(pre, L);
+  }
+
   /// The norms of the rows of [√Wcᵢ Dᵢ] over the non-centre points: for the state deviations,
   /// the norm of each state's column in the QR's pre-array, which bounds what the QR resolves.
   template <int R>

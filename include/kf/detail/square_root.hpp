@@ -61,4 +61,13 @@ matrix<Cols, Cols, Scalar> lower_triangularize(const matrix<Rows, Cols, Scalar>&
   return householder_lower_factor(A);
 }
 
+/// The lower-triangular T (Cols × Cols) with T Tᵀ = Dᵀ D + L Lᵀ and a non-negative diagonal, for
+/// a lower-triangular L: lower_triangularize of [D; Lᵀ], using the triangle (see
+/// householder_lower_factor_with_triangle).
+template <class Scalar, int Rows, int Cols>
+matrix<Cols, Cols, Scalar> lower_triangularize_with_factor(const matrix<Rows, Cols, Scalar>& D,
+                                                           const matrix<Cols, Cols, Scalar>& L) {
+  return householder_lower_factor_with_triangle(D, L);
+}
+
 }  // namespace kf::detail
