@@ -15,6 +15,7 @@
 #include <Eigen/Core>
 #include <Eigen/LU>
 #include <array>
+#include <cmath>
 #include <type_traits>
 
 #include "hydrofoil/kf_model/ins_model.hpp"
@@ -60,6 +61,18 @@ struct ins_model_separate : ins_model {
   kf::matrix<N, N> F(const state& x, const imu_block& u, double dt) const {
     return ins_model_analytic::F_from(x, u.previous, start_of(x, u.previous), dt);
   }
+};
+
+/// ins_model without its f_batch: kf::ukf then evaluates f at one sigma point after another
+/// (duty_cycle/kf_ukf_pointwise shows what evaluating them together saves).
+struct ins_model_pointwise {
+  using state = ins_model::state;
+  using covariance = ins_model::covariance;
+  using input = imu_block;
+  static constexpr auto Q_sparsity = ins_model::Q_sparsity;
+  ins_model model;
+  state f(const state& x, const imu_block& u, double dt) const { return model.f(x, u, dt); }
+  covariance Q(const state& x, const imu_block& u, double dt) const { return model.Q(x, u, dt); }
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -204,6 +217,7 @@ using kf_ukf = kf::ukf<ins_model>;
 using kf_sr_ekf = kf::sr_ekf<ins_model_analytic>;
 using kf_sr_ukf = kf::sr_ukf<ins_model>;
 using kf_ekf_separate = kf::ekf<ins_model_separate>;
+using kf_ukf_pointwise = kf::ukf<ins_model_pointwise>;
 
 using minimal_ekf = kf_bench::minimal_ekf<ins_model_analytic>;
 using minimal_ukf = kf_bench::minimal_ukf<ins_model>;
@@ -215,6 +229,7 @@ KF_HYDROFOIL_BENCH(kf_ekf_ad);
 KF_HYDROFOIL_BENCH(kf_ukf);
 KF_HYDROFOIL_BENCH(kf_sr_ekf);
 KF_HYDROFOIL_BENCH(kf_sr_ukf);
+KF_HYDROFOIL_BENCH(kf_ukf_pointwise);
 KF_HYDROFOIL_BENCH(textbook_ekf);
 KF_HYDROFOIL_BENCH(handwritten_ekf);
 KF_HYDROFOIL_BENCH(minimal_ekf);
@@ -241,6 +256,17 @@ void model_f_and_F_by_ad(benchmark::State& st) {
     benchmark::DoNotOptimize(
         kf::jacobian([&](const auto& x) { return m.f(x, d.inputs[0], hydrofoil::dt_imu); }, d.x0));
 }
+void model_f_batch(benchmark::State& st) {  // f at the 27 sigma points of P0, together
+  const recorded_second& d = recorded_second::get();
+  const covariance L = d.P0.llt().matrixL();
+  kf::matrix<N, 2 * N + 1> chi;
+  chi.col(0) = d.x0;
+  for (int i = 0; i < N; ++i) {
+    chi.col(1 + i) = d.x0 + std::sqrt(double(N)) * L.col(i);
+    chi.col(1 + N + i) = d.x0 - std::sqrt(double(N)) * L.col(i);
+  }
+  for (auto _ : st) benchmark::DoNotOptimize(d.model.f_batch(chi, d.inputs[0], hydrofoil::dt_imu));
+}
 void model_linearize(benchmark::State& st) {
   const recorded_second& d = recorded_second::get();
   for (auto _ : st)
@@ -251,6 +277,7 @@ void model_Q(benchmark::State& st) {
   for (auto _ : st) benchmark::DoNotOptimize(d.model.Q(d.x0, d.inputs[0], hydrofoil::dt_imu));
 }
 BENCHMARK(model_f)->Name("model/f");
+BENCHMARK(model_f_batch)->Name("model/f_batch");
 BENCHMARK(model_F_analytic)->Name("model/F_analytic");
 BENCHMARK(model_f_and_F_by_ad)->Name("model/f_and_F_by_ad");
 BENCHMARK(model_Q)->Name("model/Q");

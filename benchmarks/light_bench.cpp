@@ -3,7 +3,8 @@
 // and the hand-written baselines minimal_ekf and minimal_ukf: the model costs little (four sin/cos
 // per predict, H a selection), so what differs is the filters' own algebra and checks. Names:
 //   duty_cycle_light/<name>, predict_light/<name>, update_light/<name> with <name> one of kf_ekf,
-//   kf_ukf, kf_sr_ekf, kf_sr_ukf, minimal_ekf, minimal_ukf.
+//   kf_ukf, kf_sr_ekf, kf_sr_ukf, minimal_ekf, minimal_ukf, and kf_ukf_pointwise (kf::ukf with f
+//   point by point: kf_ukf and kf_sr_ukf take the model's f over all sigma points at once).
 #include <array>
 #include <cmath>
 
@@ -22,6 +23,7 @@ namespace {
 using kf_bench::light_gnss_fix;
 using kf_bench::light_gnss_fix_dense;
 using kf_bench::light_ins;
+using kf_bench::light_ins_batched;
 using state = light_ins::state;
 using covariance = light_ins::covariance;
 constexpr int cycle = 100;  // predicts per GNSS update: 100 Hz IMU, 1 Hz GNSS
@@ -67,7 +69,7 @@ struct light_second {
   template <class Filter>
   Filter make() const {
     if constexpr (requires { typename Filter::process_type; })
-      return Filter(model, x0, P0);  // a kf filter
+      return Filter(typename Filter::process_type{model}, x0, P0);  // a kf filter
     else
       return Filter{model, x0, P0};  // a baseline
   }
@@ -82,9 +84,10 @@ struct light_second {
 };
 
 using kf_ekf = kf::ekf<light_ins>;
-using kf_ukf = kf::ukf<light_ins>;
+using kf_ukf = kf::ukf<light_ins_batched>;  // f over all sigma points at once (kf/simd.hpp)
 using kf_sr_ekf = kf::sr_ekf<light_ins>;
-using kf_sr_ukf = kf::sr_ukf<light_ins>;
+using kf_sr_ukf = kf::sr_ukf<light_ins_batched>;
+using kf_ukf_pointwise = kf::ukf<light_ins>;  // f point by point: what batching saves
 using minimal_ekf = kf_bench::minimal_ekf<light_ins>;
 using minimal_ukf = kf_bench::minimal_ukf<light_ins>;
 
@@ -92,6 +95,7 @@ KF_DUTY_CYCLE_BENCH(light_second, "_light", kf_ekf);
 KF_DUTY_CYCLE_BENCH(light_second, "_light", kf_ukf);
 KF_DUTY_CYCLE_BENCH(light_second, "_light", kf_sr_ekf);
 KF_DUTY_CYCLE_BENCH(light_second, "_light", kf_sr_ukf);
+KF_DUTY_CYCLE_BENCH(light_second, "_light", kf_ukf_pointwise);
 KF_DUTY_CYCLE_BENCH(light_second, "_light", minimal_ekf);
 KF_DUTY_CYCLE_BENCH(light_second, "_light", minimal_ukf);
 

@@ -14,13 +14,15 @@ import sys
 VARIANTS = ("native", "portable")
 BINARIES = ("hydrofoil_bench", "light_bench", "linear_bench", "scenario_bench", "autodiff_bench",
             "manifold_bench", "gnss_ins_bench")
-DUTY_NAMES = ("kf_ekf", "kf_ekf_ad", "kf_ukf", "kf_sr_ekf", "kf_sr_ukf", "textbook_ekf",
-              "handwritten_ekf", "minimal_ekf", "minimal_ukf")
-LIGHT_NAMES = ("kf_ekf", "kf_ukf", "kf_sr_ekf", "kf_sr_ukf", "minimal_ekf", "minimal_ukf")
+DUTY_NAMES = ("kf_ekf", "kf_ekf_ad", "kf_ukf", "kf_sr_ekf", "kf_sr_ukf", "kf_ukf_pointwise",
+              "textbook_ekf", "handwritten_ekf", "minimal_ekf", "minimal_ukf")
+LIGHT_NAMES = ("kf_ekf", "kf_ukf", "kf_sr_ekf", "kf_sr_ukf", "kf_ukf_pointwise", "minimal_ekf",
+               "minimal_ukf")
 # The hand-written baseline each filter is held to: the EKFs to minimal_ekf, the UKFs to
 # minimal_ukf (benchmarks/support/).
 BASELINE = {"kf_ekf": "minimal_ekf", "kf_sr_ekf": "minimal_ekf", "minimal_ekf": "minimal_ekf",
-            "kf_ukf": "minimal_ukf", "kf_sr_ukf": "minimal_ukf", "minimal_ukf": "minimal_ukf"}
+            "kf_ukf": "minimal_ukf", "kf_sr_ukf": "minimal_ukf", "minimal_ukf": "minimal_ukf",
+            "kf_ukf_pointwise": "minimal_ukf"}
 # The hydrofoil UKF predict when the speed issue was filed (docs/benchmarks.md of
 # 2026-12-12T14:46Z, AMD EPYC, native): its target is half of it.
 UKF_PREDICT_BEFORE_NS = 8190.0
@@ -195,7 +197,9 @@ def render(results, doc, images):
     w("printed formulas, `handwritten_ekf` a careful fixed-size 13-state EKF (Joseph update, Cholesky")
     w("solve). `kf_ekf` and `kf_sr_ekf` use the model's analytic F through its joint `linearize`")
     w("(f, F and Q from one evaluation of the block start); `kf_ekf_ad` differentiates f with")
-    w("kf::dual; the unscented filters evaluate f on 27 sigma points.")
+    w("kf::dual; the unscented filters evaluate f on 27 sigma points, `kf_ukf` and `kf_sr_ukf`")
+    w("all together (the model's `f_batch`: its template f on SIMD lanes, kf/simd.hpp),")
+    w("`kf_ukf_pointwise` and `minimal_ukf` one after another.")
     w("")
     w("| filter | native | vs textbook | vs handwritten | portable | vs textbook |")
     w("|---|---:|---:|---:|---:|---:|")
@@ -231,8 +235,9 @@ def render(results, doc, images):
     w("| model function | time |")
     w("|---|---:|")
     for name in ("model/f", "model/F_analytic", "model/Q", "model/linearize",
-                 "model/f_and_F_by_ad"):
-        w(f"| `{name[6:]}` | {fmt_time(cpu(m, 'native', name))} |")
+                 "model/f_and_F_by_ad", "model/f_batch"):
+        label = f"`{name[6:]}`" + (" (27 sigma points)" if name == "model/f_batch" else "")
+        w(f"| {label} | {fmt_time(cpu(m, 'native', name))} |")
     w("")
 
     # --- the light model
@@ -244,7 +249,8 @@ def render(results, doc, images):
     w("position and horizontal velocity whose H is a 5 × 13 selection. The model declares that")
     w("structure (F's and Q's `kf::sparsity`, H a `kf::selection`; docs/writing-a-model.md):")
     w("kf's filters use it, the hand-written baselines multiply the dense matrices, as a user's")
-    w("own filter would. The model costs little")
+    w("own filter would; `kf_ukf` and `kf_sr_ukf` take its `f_batch` (light_ins_batched),")
+    w("`kf_ukf_pointwise` its f one point at a time. The model costs little")
     w(f"(f {fmt_time(cpu(m, 'native', 'model_light/f'))}, F "
       f"{fmt_time(cpu(m, 'native', 'model_light/F'))}, native), so the table measures the filters'")
     w("algebra and checks. Each filter is compared with the baseline of its family.")
@@ -293,18 +299,18 @@ def render(results, doc, images):
             f"{duty / 30e3:.1f}× over: the model's f, F and Q alone take "
             f"{fmt_time(100 * f_model) if f_model else '–'} of it")
     if ukf_p:
-        fm = cpu(m, "native", "model/f")
+        fb = cpu(m, "native", "model/f_batch")
         row("UKF predict ≤ 1.5 µs", fmt_time(ukf_p), ukf_p <= 1.5e3,
             "" if ukf_p <= 1.5e3 else
-            f"{ukf_p / 1.5e3:.1f}× over: 27 evaluations of f cost "
-            f"{fmt_time(27 * fm) if fm else '–'}")
+            f"{ukf_p / 1.5e3:.1f}× over: f at the 27 sigma points, together, costs "
+            f"{fmt_time(fb) if fb else '–'}")
     if sr_ukf and ukf:
         r = sr_ukf / ukf
         row("SR-UKF ≤ 1.3× UKF (duty cycle)", f"{r:.2f}×", r <= 1.3)
     if sr_ekf and duty:
         r = sr_ekf / duty
         row("SR-EKF ≤ 1.5× EKF (duty cycle)", f"{r:.2f}×", r <= 1.5,
-            "" if r <= 1.5 else f"{r / 1.5:.2f}× over: the 26×13 QR of the time update")
+            "" if r <= 1.5 else f"{r / 1.5:.2f}× over: the QR of the time update's pre-array")
     if scaling:
         row("2-thread Monte Carlo scaling ≥ 1.9×", f"{scaling:.2f}×", scaling >= 1.9)
     w("| zero heap allocations per step | 0 (`no_heap_test`, and `heap_allocations` below) | met | |")
@@ -361,12 +367,15 @@ def render(results, doc, images):
              if budget_algebra > 0 else "nothing for the algebra once the model is paid")
           + f" (the flop floor of F P Fᵀ + Q alone is about 80 ns). The model is the nominal "
           "algorithm of the spec at 100 Hz: a fixed-point roll at the block start and about 19 "
-          f"calls of libm's sin, cos and asin per step; f alone is {fmt_time(fm)}. The levers "
-          "left are mostly in the model: vectorised transcendental functions (the angles of a "
-          "step evaluated together), and for the unscented filters the model evaluated over all "
-          "27 sigma points at once (27 × f is most of the UKF predict). The SR-EKF's time update "
-          "is a 26 × 13 Householder QR whose 13 reflections are sequential; it could also take a "
-          "model's square root of Q instead of factoring Q every step.")
+          f"calls of libm's sin, cos and asin per step; f alone is {fmt_time(fm)}. The EKF's "
+          "lever left is in the model (its angles' sines and cosines evaluated together). The "
+          "unscented filters evaluate the model over all 27 sigma points at once (`f_batch`, "
+          f"{fmt_time(cpu(m, 'native', 'model/f_batch'))} against {fmt_time(27 * fm)} for 27 "
+          "calls of f). The SR-EKF's time update is the Householder QR of [F S, √Q]ᵀ, which "
+          "starts from √Qᵀ's triangle: each reflector spans F S's 13 rows and one row of the "
+          "triangle (16 padded) where a dense QR's spans 26 − j (32), but its 13 reflections "
+          "are still sequential, each a chain of reductions, square roots and divisions; and it "
+          "factors Q every step where a model could give √Q.")
         w("")
     lp = cpu(m, "native", "predict_light/kf_ekf")
     lu = cpu(m, "native", "update_light/kf_ekf")
@@ -383,8 +392,15 @@ def render(results, doc, images):
           f"{fmt_time(lu)} against the 400 ns target: the multiplied-out Joseph form (a fifth), "
           "the commit (an eighth), the 5 × 5 Cholesky of S (an eighth: five square roots and "
           "divisions in a dependent chain; a square-root-free LDLᵀ order measured 20 % faster in "
-          "isolation) and the gain's column solve (a tenth). The square-root filters' ratios grew "
-          "because the EKF got faster; their own time updates did not change.")
+          "isolation) and the gain's column solve (a tenth). The square-root filters' time "
+          "updates use the triangle their pre-arrays start from (√Qᵀ): the light SR-EKF "
+          "predict went from 1.82 to about 1.5 µs with it, and the SR-UKF's from 3.19 to about "
+          "2.5 µs (with `f_batch`). The light UKF gains less from `f_batch` than the "
+          "hydrofoil's: its f is four sin/cos, and moving 27 points into SIMD lanes and back "
+          "costs about as much as evaluating them; the rest of its predict is the weighted "
+          "outer product of the deviations, the Cholesky factor of the new P (which is also "
+          "its positive-definiteness check) and the commit's copies, the same algebra "
+          "`minimal_ukf` does, plus kf's checks.")
         w("")
     w("Heap allocations per duty cycle (counted by interposing `malloc` in the benchmark binary):")
     w("")

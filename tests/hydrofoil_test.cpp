@@ -673,6 +673,51 @@ TEST_CASE("ins_model's f is the nominal algorithm of spec A§2: it follows it th
   CHECK(nominal_vs_truth > 100 * trim_tol);  // the algorithm's own error: the check is not idle
 }
 
+TEST_CASE("ins_model's f_batch is f at every sigma point, through turn 1") {
+  // The unscented filters evaluate f_batch: the same f on SIMD batches (kf/simd.hpp), xsimd's
+  // sin, cos and asin for libm's. Both are faithfully rounded (within an ulp or two), and f's
+  // 10 steps of about 60 operations each amplify that by little: the issue's 1e-14 relative bound
+  // (measured 6e-17 with AVX-512, 0 with SSE2). The points are the merwe-scaled sigma points of
+  // P0 around the state, 290-330 s with perfect sensors in 0.1 s blocks, f's state carried on.
+  constexpr double tol = 1e-14;
+  constexpr int points = 2 * ins_model::size + 1;
+  perfect_run run(290.0);
+  const truth_sample& s0 = run.truth.sample();
+  const imu_sample m0 = run.instruments.measure(s0);
+  ins_model model;
+  ins_model::state x = total_state(s0);
+  const Eigen::LLT<ins_model::covariance> llt(model.P0(x, m0));
+  REQUIRE(llt.info() == Eigen::Success);
+  const ins_model::covariance L = llt.matrixL();
+  imu_block block;
+  block.previous = m0;
+  double worst = 0;
+  int blocks = 0;
+  while (run.truth.k() < std::lround(330.0 / dt_imu)) {
+    block.push(run.next());
+    if (block.count < steps_per_block) continue;
+    kf::matrix<ins_model::size, points> chi;
+    chi.col(0) = x;
+    for (int i = 0; i < ins_model::size; ++i) {
+      chi.col(1 + i) = x + std::sqrt(double(ins_model::size)) * L.col(i);
+      chi.col(1 + ins_model::size + i) = x - std::sqrt(double(ins_model::size)) * L.col(i);
+    }
+    const double dt = block.count * dt_imu;
+    const kf::matrix<ins_model::size, points> X = model.f_batch(chi, block, dt);
+    for (int i = 0; i < points; ++i) {
+      const ins_model::state fi = model.f(ins_model::state(chi.col(i)), block, dt);
+      for (int r = 0; r < ins_model::size; ++r)
+        worst = std::max(worst, std::abs(X(r, i) - fi[r]) / std::max(1.0, std::abs(fi[r])));
+    }
+    x = model.f(x, block, dt);
+    block = block.next();
+    ++blocks;
+  }
+  CAPTURE(worst);
+  CHECK(blocks == 400);
+  CHECK(worst <= tol);
+}
+
 TEST_CASE("the AD Jacobian of f is the coupled F: the roll coupling appears by itself") {
   // One 100 Hz step of f at points of FAST (straight, turns 1, 2, 3) with perfect sensors. In the
   // article's signs, J = S (∂f/∂x) S is compared with expm(F dt), F the mean of the error model's

@@ -18,6 +18,7 @@
 #include <cmath>
 
 #include "kf/selection.hpp"
+#include "kf/simd.hpp"
 #include "kf/sparsity.hpp"
 #include "kf/types.hpp"
 
@@ -36,11 +37,14 @@ struct light_ins {
   // Q definite.
   double arw = 1e-3, vrw = 2e-2, gyro_bias_rw = 1e-5, accel_bias_rw = 1e-4, position_rw = 1e-3;
 
-  state f(const state& x, const input& u, double dt) const {
-    const double st = std::sin(x[theta]), ct = std::cos(x[theta]);
-    const double sp = std::sin(x[psi]), cp = std::cos(x[psi]);
-    const double a = u[3] - x[bf];
-    state next = x;
+  // A template over the scalar, so that light_ins_batched runs it over SIMD lanes.
+  template <class T>
+  kf::vector<size, T> f(const kf::vector<size, T>& x, const input& u, double dt) const {
+    using std::cos, std::sin;
+    const T st = sin(x[theta]), ct = cos(x[theta]);
+    const T sp = sin(x[psi]), cp = cos(x[psi]);
+    const T a = u[3] - x[bf];
+    kf::vector<size, T> next = x;
     next[phi] += dt * (u[0] - x[bgx]);
     next[theta] += dt * (u[1] - x[bgy]);
     next[psi] += dt * (u[2] - x[bgz]) / ct;
@@ -102,6 +106,15 @@ struct light_ins {
         kf::vector<3>::Constant(arw * arw), kf::vector<3>::Constant(gyro_bias_rw * gyro_bias_rw),
         accel_bias_rw * accel_bias_rw;
     return covariance((dt * q).asDiagonal());
+  }
+};
+
+/// The same model with f over all sigma points at once (kf/simd.hpp): kf::ukf and kf::sr_ukf
+/// evaluate its 27 points four or eight at a time (AVX2, AVX-512) instead of one by one.
+struct light_ins_batched : light_ins {
+  template <int P>
+  kf::matrix<size, P> f_batch(const kf::matrix<size, P>& points, const input& u, double dt) const {
+    return kf::in_lanes(points, [&](const auto& x) { return f(x, u, dt); });
   }
 };
 

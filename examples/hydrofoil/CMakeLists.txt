@@ -1,8 +1,9 @@
 # The hydrofoil AHRS/INS aided by GNSS (spec: docs/spec/hydrofoil-ahrs.md): header-only model,
 # included as "hydrofoil/<room>/<header>.hpp" (README.md maps the rooms).
+# The model's f runs over SIMD lanes for the unscented filters (kf/simd.hpp, xsimd: kf_xsimd).
 add_library(kf_hydrofoil INTERFACE)
 target_include_directories(kf_hydrofoil INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/..)
-target_link_libraries(kf_hydrofoil INTERFACE kf::kf)
+target_link_libraries(kf_hydrofoil INTERFACE kf::kf kf_xsimd)
 
 # What the app compiles once, in translation units that build in parallel and none of which needs
 # the memory of the app as one unit: the run of each filter (runs/run_filter.hpp), one unit per

@@ -18,18 +18,31 @@
 #include "hydrofoil/spec/frames.hpp"
 #include "hydrofoil/spec/sensor_table.hpp"
 #include "kf/dual.hpp"
+#include "kf/simd.hpp"
 #include "kf/sparsity.hpp"
 #include "kf/types.hpp"
 
 namespace hydrofoil {
 
-/// The value of a number without its derivatives (a double is its own value).
+/// The value of a number without its derivatives (a double is its own value, and so is a SIMD
+/// batch of doubles: kf/simd.hpp runs f over several states at once, one per lane).
 template <class T>
-double value_of(const T& x) {
+auto value_of(const T& x) {
   if constexpr (kf::dual_number<T>)
     return x.value();
   else
     return x;
+}
+
+/// The type of value_of(T): double for doubles and duals, the batch itself for a batch.
+template <class T>
+using value_t = decltype(value_of(std::declval<const T&>()));
+
+/// s clamped to [−1, 1], lane by lane for a batch (std::min and std::max, or xsimd's by ADL).
+template <class V>
+V clamp_unit(const V& s) {
+  using std::max, std::min;
+  return max(V(-1.0), min(s, V(1.0)));
 }
 
 /// sin and cos of an angle, each computed once (kf::sin_cos, for doubles and dual numbers).
@@ -136,14 +149,14 @@ struct ins_model {
   /// would scale k by 1/(1 − c), c = tan theta K' v_xg/(g cos psi) ≤ 0.02 on FAST).
   template <class T>
   static T roll(const imu_sample& m, const trig<T>& K, const kf::vector<3, T>& v,
-                const T& cos_psi_p, const T& dth, double theta_prev) {
-    using std::asin;
+                const T& cos_psi_p, const T& dth, const value_t<T>& theta_prev) {
+    using std::asin, std::cos;
     const T v_xg = v[0] * K.cos + v[2] * K.sin;
-    return asin((m.W[2] - m.K_dot_m * v_xg * std::cos(theta_prev)) / (-g * cos_psi_p)) - dth;
+    return asin((m.W[2] - m.K_dot_m * v_xg * cos(theta_prev)) / (-g * cos_psi_p)) - dth;
   }
   template <class T>
   static T roll(const imu_sample& m, const T& K, const kf::vector<3, T>& v, const T& psi_p,
-                const T& dth, double theta_prev) {
+                const T& dth, const value_t<T>& theta_prev) {
     using std::cos;
     return roll(m, trig_of(K), v, T(cos(psi_p)), dth, theta_prev);
   }
@@ -154,12 +167,14 @@ struct ins_model {
   template <class T>
   static T roll_at(const imu_sample& m, const trig<T>& K, const kf::vector<3, T>& v,
                    const T& cos_psi_p, const T& dth) {
-    const double v_xg = value_of(v[0]) * value_of(K.cos) + value_of(v[2]) * value_of(K.sin);
-    const double denominator = -g * value_of(cos_psi_p);
-    double theta = 0.0;
+    using V = value_t<T>;
+    using std::asin, std::cos;
+    const V v_xg = value_of(v[0]) * value_of(K.cos) + value_of(v[2]) * value_of(K.sin);
+    const V denominator = -g * value_of(cos_psi_p);
+    V theta(0.0);
     for (int i = 0; i < 3; ++i) {
-      const double s = (m.W[2] - m.K_dot_m * v_xg * std::cos(theta)) / denominator;
-      theta = std::asin(std::clamp(s, -1.0, 1.0)) - value_of(dth);
+      const V s = (m.W[2] - m.K_dot_m * v_xg * cos(theta)) / denominator;
+      theta = asin(clamp_unit(s)) - value_of(dth);
     }
     return roll(m, K, v, cos_psi_p, dth, theta);
   }
@@ -240,6 +255,16 @@ struct ins_model {
   state_t<T> f(const state_t<T>& x, const imu_block& u, double dt) const {
     if (u.count <= 0) return x;  // no sample, no step
     return f_from(x, u, dt, start_of(x, u.previous));
+  }
+
+  /// f at every column of points at once: the same f, instantiated on a SIMD batch of doubles
+  /// (kf/simd.hpp), so that the sigma points of kf::ukf and kf::sr_ukf share each sin, cos and
+  /// asin instruction. Column i equals f(points.col(i), u, dt) to a few ulps (xsimd's functions
+  /// against libm's): tests/hydrofoil_test.cpp.
+  template <int P>
+  kf::matrix<size, P> f_batch(const kf::matrix<size, P>& points, const imu_block& u,
+                              double dt) const {
+    return kf::in_lanes(points, [&](const auto& x) { return f(x, u, dt); });
   }
 
   /// f from the block start s = start_of(x, u.previous).
