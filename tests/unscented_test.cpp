@@ -7,11 +7,14 @@
 // unscented_sr_ukf.cpp, unscented_robustness.cpp), each instantiating the filters at few sizes:
 // g++'s compile time grows faster than linearly with the Eigen types one unit instantiates
 // (docs/building.md measures it).
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <kf/sigma_points.hpp>
 #include <kf/simd.hpp>
 #include <kf/sr_ukf.hpp>
 #include <kf/ukf.hpp>
+#include <limits>
 #include <numbers>
 #include <string>
 #include <type_traits>
@@ -350,6 +353,23 @@ TEST_CASE("kf::in_lanes is f at every column, whatever the batch width divides")
   CHECK(in_lanes_error<8>(3) <= batch_rel_tol);
   CHECK(in_lanes_error<16>(4) <= batch_rel_tol);
   CHECK(in_lanes_error<27>(5) <= batch_rel_tol);
+}
+
+TEST_CASE("kf::clamp clamps every lane and leaves a NaN lane NaN, as std::clamp does") {
+  using batch = kf::simd_batch<double>;
+  constexpr int W = static_cast<int>(batch::size);
+  std::array<double, W> in{}, out{};
+  for (int j = 0; j < W; ++j) in[static_cast<std::size_t>(j)] = -2.0 + 0.75 * j;
+  in[1] = std::numeric_limits<double>::quiet_NaN();
+  kf::clamp(batch::load_unaligned(in.data()), -1.0, 1.0).store_unaligned(out.data());
+  for (int j = 0; j < W; ++j) {
+    CAPTURE(j);
+    const double expected = std::clamp(in[static_cast<std::size_t>(j)], -1.0, 1.0);
+    if (std::isnan(expected))
+      CHECK(std::isnan(out[static_cast<std::size_t>(j)]));
+    else
+      CHECK(out[static_cast<std::size_t>(j)] == expected);
+  }
 }
 
 TEST_CASE("ukf and sr_ukf take a model's f_batch, and give what f point by point gives") {

@@ -50,6 +50,15 @@ sin_cos_pair<xsimd::batch<T, A>> sin_cos(const xsimd::batch<T, A>& a) {
   return {s, c};
 }
 
+/// x clamped to [lo, hi] lane by lane, and a NaN lane left NaN, as std::clamp leaves a NaN: the
+/// filter's checks must still see it. (xsimd::min and max alone would not do: the instructions
+/// return their second operand when either is NaN, and std::min and std::max their first.)
+template <class T, class A>
+xsimd::batch<T, A> clamp(const xsimd::batch<T, A>& x, T lo, T hi) {
+  using batch = xsimd::batch<T, A>;
+  return xsimd::select(xsimd::isnan(x), x, xsimd::min(xsimd::max(x, batch(lo)), batch(hi)));
+}
+
 /// f applied to every column of points, the columns taken a batch at a time: f is called with a
 /// kf::vector<R, kf::simd_batch<Scalar>> whose lane j holds column b·W + j, and its result's lanes
 /// are stored back into those columns. The points are first transposed into rows of lanes (one

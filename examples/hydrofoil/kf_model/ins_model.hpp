@@ -38,11 +38,12 @@ auto value_of(const T& x) {
 template <class T>
 using value_t = decltype(value_of(std::declval<const T&>()));
 
-/// s clamped to [−1, 1], lane by lane for a batch (std::min and std::max, or xsimd's by ADL).
+/// s clamped to [−1, 1], a NaN left NaN: std::clamp for a double, kf::clamp lane by lane for a
+/// batch.
 template <class V>
 V clamp_unit(const V& s) {
-  using std::max, std::min;
-  return max(V(-1.0), min(s, V(1.0)));
+  using kf::clamp, std::clamp;
+  return clamp(s, -1.0, 1.0);
 }
 
 /// sin and cos of an angle, each computed once (kf::sin_cos, for doubles and dual numbers).
