@@ -415,6 +415,15 @@ struct sparse_cv : dense_cv {
 
 static_assert(kf::declares_F_sparsity<sparse_cv> && kf::declares_Q_sparsity<sparse_cv>);
 
+/// A diagonal Q, declared so: its positive semi-definiteness is its diagonal's sign alone.
+struct diagonal_noise_cv : dense_cv {
+  static constexpr auto Q_sparsity = kf::sparsity<7, 7>::identity();
+  diagonal_noise_cv() {
+    const kf::vector<7> q = Qd.diagonal();
+    Qd = q.asDiagonal();
+  }
+};
+
 /// A pattern with blocks and a row without nonzeros (row 6).
 constexpr auto holed_pattern =
     kf::sparsity<7, 7>::none()
@@ -528,5 +537,23 @@ TEST_CASE("an F or a Q that breaks its declared sparsity is refused and the filt
       CHECK(bitwise_equal(unscented.x(), x0));
       CHECK(bitwise_equal(unscented.P(), P0));
     }
+  }
+  // A declared diagonal Q: one negative variance is refused, zero variances are not (a
+  // semi-definite Q), and an entry off the diagonal is outside the pattern.
+  struct diagonal_case {
+    int row, col;
+    double value;
+    kf::status expected;
+  };
+  for (const auto& c : {diagonal_case{4, 4, -1e-12, kf::status::not_positive_definite},
+                        diagonal_case{4, 4, 0.0, kf::status::accepted},
+                        diagonal_case{2, 5, 1e-3, kf::status::outside_declared_sparsity}}) {
+    CAPTURE(c.row);
+    CAPTURE(c.value);
+    diagonal_noise_cv model;
+    model.Qd(c.row, c.col) = model.Qd(c.col, c.row) = c.value;
+    kf::ekf filter{model, x0, P0};
+    CHECK(filter.predict(0.1).status == c.expected);
+    if (c.expected != kf::status::accepted) CHECK(bitwise_equal(filter.P(), P0));
   }
 }
