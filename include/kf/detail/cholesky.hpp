@@ -84,6 +84,20 @@ bool psd_cholesky(const matrix<N, N, Scalar>& A, matrix<N, N, Scalar>& L) {
   return true;
 }
 
+/// T = Rᵀ with each column's sign flipped so that its diagonal is non-negative, from the upper
+/// triangle of the first Cols rows of a QR's reduced array: the lower factor with T Tᵀ = Rᵀ R.
+template <int Cols, class Derived>
+matrix<Cols, Cols, typename Derived::Scalar> lower_factor_of_R(
+    const Eigen::MatrixBase<Derived>& R) {
+  using Scalar = typename Derived::Scalar;
+  matrix<Cols, Cols, Scalar> T = matrix<Cols, Cols, Scalar>::Zero();
+  for (int i = 0; i < Cols; ++i) {
+    const Scalar sign = R(i, i) < Scalar(0) ? Scalar(-1) : Scalar(1);
+    for (int k = i; k < Cols; ++k) T(k, i) = sign * R(i, k);
+  }
+  return T;
+}
+
 /// Given a pre-array A (Rows ≥ Cols), the lower-triangular T (Cols × Cols) with T Tᵀ = Aᵀ A and a
 /// non-negative diagonal: the transposed R factor of the Householder QR of A (Golub & Van Loan,
 /// Matrix Computations, Algorithm 5.2.1), the orthogonal transformation Q never formed.
@@ -129,12 +143,7 @@ matrix<Cols, Cols, Scalar> householder_lower_factor(const matrix<InputRows, Cols
     for (int k = j + 1; k < Cols; ++k) A.col(k) -= w[static_cast<std::size_t>(k)] * u;
     A(j, j) = alpha;
   }
-  matrix<Cols, Cols, Scalar> T = matrix<Cols, Cols, Scalar>::Zero();
-  for (int i = 0; i < Cols; ++i) {
-    const Scalar sign = A(i, i) < Scalar(0) ? Scalar(-1) : Scalar(1);
-    for (int k = i; k < Cols; ++k) T(k, i) = sign * A(i, k);
-  }
-  return T;
+  return lower_factor_of_R<Cols>(A);
 }
 
 /// The lower-triangular T (Cols × Cols, non-negative diagonal) with T Tᵀ = Dᵀ D + L Lᵀ, for a
@@ -187,12 +196,7 @@ matrix<Cols, Cols, Scalar> householder_lower_factor_with_triangle(
     }
     R(j, j) = alpha;
   }
-  matrix<Cols, Cols, Scalar> T = matrix<Cols, Cols, Scalar>::Zero();
-  for (int i = 0; i < Cols; ++i) {
-    const Scalar sign = R(i, i) < Scalar(0) ? Scalar(-1) : Scalar(1);
-    for (int k = i; k < Cols; ++k) T(k, i) = sign * R(i, k);
-  }
-  return T;
+  return lower_factor_of_R<Cols>(R);
 }
 
 }  // namespace kf::detail
