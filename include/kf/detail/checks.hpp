@@ -104,21 +104,28 @@ bool is_psd_of_finite(const matrix<N, N, Scalar>& A) {
 
 /// is_psd_of_finite for an A that is finite and zero outside Pattern (finite_and_zero_outside
 /// has said so): the symmetry test compares only the pairs the pattern can hold (none for a
-/// diagonal Q), then the same row-sum and Cholesky tests. A pattern with no pair is diagonal: A,
-/// zero off its diagonal, is then positive semi-definite exactly when its diagonal is
-/// non-negative, and the row sums are not formed.
+/// diagonal Q), and the row sums of the dominance test are those pairs' sums too (Aᵢᵢ ≥ Σⱼ≠ᵢ |Aᵢⱼ|
+/// over them: every other entry is zero), with the same Cholesky when a row is not dominant. A
+/// pattern with no pair is diagonal: A is then positive semi-definite exactly when its diagonal
+/// is non-negative.
 template <auto Pattern, class Scalar, int N>
 bool is_psd_with_pattern(const matrix<N, N, Scalar>& A) {
   const Scalar tol = Scalar(64) * std::numeric_limits<Scalar>::epsilon();
   bool ok = (A.diagonal().array() >= Scalar(0)).all();
   using pairs = symmetric_pairs<Pattern>;
   if constexpr (pairs::count == 0) return ok;
+  vector<N, Scalar> off_diagonal = vector<N, Scalar>::Zero();  // Σⱼ≠ᵢ |Aᵢⱼ| over the pairs
   for (int n = 0; n < pairs::count; ++n) {
     const auto [i, j] = pairs::value[static_cast<std::size_t>(n)];
     const Scalar d = A(i, j) - A(j, i);
     ok &= d * d <= (tol * tol) * (A(i, i) * A(j, j));
+    off_diagonal[i] += std::abs(A(i, j));
+    off_diagonal[j] += std::abs(A(j, i));
   }
-  return ok && dominant_or_psd_cholesky(A);
+  if (!ok) return false;
+  if (((A.diagonal() - off_diagonal).array() >= Scalar(0)).all()) return true;
+  matrix<N, N, Scalar> L;
+  return psd_cholesky(A, L);
 }
 
 /// Finite, symmetric positive semi-definite within rounding (is_psd_of_finite).
