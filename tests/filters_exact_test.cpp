@@ -246,7 +246,7 @@ TEST_CASE(
           kf::matrix<N, M>(optimal +
                            0.1 * optimal.norm() / std::sqrt(N * M) * random_matrix<N, M>(rng))}) {
       const kf::matrix<N, N> expanded =
-          kf::detail::joseph_posterior(P, K, kf::matrix<M, N>(H * P), L);
+          kf::detail::joseph_posterior(P, K, kf::matrix<N, M>(P * H.transpose()), L);
       CHECK(expanded == expanded.transpose());  // exactly symmetric, by construction
       // 1e-13: each entry passes through three sums of M = 5 products (K L, L (K L)ᵀ, K W) and
       // three additions, of terms no larger than about 10 (P's eigenvalues lie in [1, 5], K's
@@ -288,7 +288,7 @@ TEST_CASE(
     const kf::matrix<3, 2> K = P0 * fix.Hm.transpose() * S.inverse();
     const kf::matrix<2, 2> L = S.llt().matrixL();
     const kf::matrix<3, 3> expanded =
-        kf::detail::joseph_posterior(P0, K, kf::matrix<2, 3>(fix.Hm * P0), L);
+        kf::detail::joseph_posterior(P0, K, kf::matrix<3, 2>(P0 * fix.Hm.transpose()), L);
     MESSAGE("multiplied out: scaled error " << scaled_error(expanded));
     CHECK(scaled_error(expanded) > 1e-4);  // what the filter must not return
   }

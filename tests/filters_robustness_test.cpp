@@ -306,6 +306,86 @@ void check_triangle_qr(const kf::matrix<Rows, N>& D, const kf::matrix<N, N>& L,
 
 }  // namespace
 
+namespace {
+
+/// The lower Cholesky factor of a symmetric positive definite A, in long double (64-bit mantissa,
+/// exponents to ±4932: AᵀA of a double array neither overflows nor underflows there).
+template <int N>
+Eigen::Matrix<long double, N, N> long_double_cholesky(const Eigen::Matrix<long double, N, N>& A) {
+  Eigen::Matrix<long double, N, N> L = Eigen::Matrix<long double, N, N>::Zero();
+  for (int j = 0; j < N; ++j) {
+    long double d = A(j, j);
+    for (int k = 0; k < j; ++k) d -= L(j, k) * L(j, k);
+    L(j, j) = std::sqrt(d);
+    for (int i = j + 1; i < N; ++i) {
+      long double s = A(i, j);
+      for (int k = 0; k < j; ++k) s -= L(i, k) * L(j, k);
+      L(i, j) = s / L(j, j);
+    }
+  }
+  return L;
+}
+
+}  // namespace
+
+TEST_CASE("kf's Cholesky factor and its reciprocal pivots equal a long-double Cholesky") {
+  kf::random_generator rng(5);
+  for (int trial = 0; trial < 20; ++trial) {
+    CAPTURE(trial);
+    const kf::matrix<13, 13> A = random_spd<13>(rng);
+    kf::matrix<13, 13> L = A;
+    kf::vector<13> inv_pivot;
+    REQUIRE(kf::detail::cholesky_in_place(L, inv_pivot));
+    const kf::matrix<13, 13> expected =
+        long_double_cholesky<13>(A.cast<long double>()).cast<double>();
+    // random_spd's A has eigenvalues in [1, 5]: its factor is well-conditioned, and each entry
+    // passes through ≤ 13 products and a square root and a reciprocal: 1e-14 of the largest.
+    CHECK((L - expected).cwiseAbs().maxCoeff() <= 1e-14 * expected.cwiseAbs().maxCoeff());
+    CHECK(L.isLowerTriangular(0.0));
+    // 1/Lᵢᵢ as √(1/dᵢ): two roundings from the reciprocal of the returned pivot.
+    CHECK((inv_pivot.cwiseProduct(L.diagonal()).array() - 1.0).abs().maxCoeff() <= 4e-16);
+  }
+  // Not positive definite: refused, at the pivot that is zero or negative or not a number.
+  const kf::matrix<2, 2> singular{{1.0, 1.0}, {1.0, 1.0}};
+  const kf::matrix<2, 2> indefinite{{1.0, 2.0}, {2.0, 1.0}};
+  const kf::matrix<2, 2> nan_pivot{{1.0, 0.0}, {0.0, not_a_number}};
+  for (const kf::matrix<2, 2>& bad : {singular, indefinite, nan_pivot}) {
+    CAPTURE(bad);
+    kf::matrix<2, 2> L = bad;
+    CHECK_FALSE(kf::detail::cholesky_in_place(L));
+  }
+}
+
+TEST_CASE("the Householder factor equals the long-double Cholesky factor of AᵀA at every scale") {
+  // An independent computation: T with T Tᵀ = AᵀA is unique for A of full rank (non-negative
+  // diagonal). The pre-arrays have kf::sr_ukf's shape (26 deviations over 13 states), at scales
+  // from near the smallest normal number to near the largest, where ‖x‖² of a column under- or
+  // overflows (each reflector is formed from its column scaled to max 1), some with a column
+  // 1e-5 of the others (the factor is column by column the same, scaled).
+  kf::random_generator rng(17);
+  for (const double scale : {1e-300, 1e-200, 1e-150, 1e-10, 1.0, 1e10, 1e150, 1e200, 1e300}) {
+    for (int trial = 0; trial < 12; ++trial) {
+      CAPTURE(scale);
+      CAPTURE(trial);
+      kf::matrix<26, 13> A = kf::testing::random_matrix<26, 13>(rng);
+      if (trial % 2 == 1) A.col(trial % 13) *= 1e-5;
+      const Eigen::Matrix<long double, 13, 13> AtA =
+          A.cast<long double>().transpose() * A.cast<long double>();
+      const Eigen::Matrix<long double, 13, 13> expected =
+          long_double_cholesky<13>(AtA) * static_cast<long double>(scale);
+      const kf::matrix<26, 13> scaled = A * scale;
+      const kf::matrix<13, 13> T = kf::detail::lower_triangularize(scaled);
+      REQUIRE(T.allFinite());
+      // Backward-stable QR: errors of a few dozen roundings of the largest entry (AᵀA's condition
+      // number, about 1e11 with the small column, enters the long-double reference at
+      // ε = 5e-20, not the double QR).
+      const long double largest = expected.cwiseAbs().maxCoeff();
+      CHECK(static_cast<double>((T.cast<long double>() - expected).cwiseAbs().maxCoeff() /
+                                largest) <= 1e-13);
+    }
+  }
+}
+
 TEST_CASE("the QR that starts from a triangle equals the dense QR of the stacked pre-array") {
   kf::random_generator rng(31);
   for (int trial = 0; trial < 20; ++trial) {

@@ -127,9 +127,9 @@ class ekf : public detail::filter_shell<ekf<Process>> {
         const vector<N, scalar> k = PHi / s;
         dx += k * (result.innovation[i] - Hi.dot(dx));
         // The Joseph form multiplied out, of rank one (M = 1, L = √s).
-        const covariance posterior = detail::joseph_posterior(P, matrix<N, 1, scalar>(k),
-                                                              matrix<1, N, scalar>(PHi.transpose()),
-                                                              matrix<1, 1, scalar>(std::sqrt(s)));
+        const covariance posterior =
+            detail::joseph_posterior(P, matrix<N, 1, scalar>(k), matrix<N, 1, scalar>(PHi),
+                                     matrix<1, 1, scalar>(std::sqrt(s)));
         if (keeps_resolution(P, posterior)) {
           P = posterior;
         } else {
@@ -140,13 +140,19 @@ class ekf : public detail::filter_shell<ekf<Process>> {
         }
       }
     } else {
-      const matrix<N, M, scalar> K = S.right_solve(PHt);
-      dx = K * result.innovation;
-      P = detail::joseph_posterior(P_prior, K, matrix<M, N, scalar>(PHt.transpose()), S.factor());
+      // K = P Hᵀ S⁻¹ and the posterior over rows padded to the SIMD width (detail/products.hpp).
+      const auto PHt_padded = detail::padded_rows(PHt);
+      auto K_padded = PHt_padded;
+      S.right_solve_in_place(K_padded);
+      const auto K = K_padded.template topRows<N>();
+      dx.noalias() = K * result.innovation;
+      detail::joseph_posterior_padded(P_prior, K_padded, PHt_padded, S.factor(), P);  // P ≠ P⁻
       if (!keeps_resolution(P_prior, P)) {
-        const covariance IKH = covariance::Identity() -
-                               detail::product(K, detail::dense_jacobian<N, scalar>(observed.H));
-        P = detail::sandwich(IKH, P_prior) + detail::sandwich(K, R);
+        const matrix<N, M, scalar> K_rows = K;
+        const covariance IKH =
+            covariance::Identity() -
+            detail::product(K_rows, detail::dense_jacobian<N, scalar>(observed.H));
+        P = detail::sandwich(IKH, P_prior) + detail::sandwich(K_rows, R);
         detail::symmetrize(P);
       }
     }

@@ -16,17 +16,18 @@
 
 namespace kf::detail {
 
-/// A = L Lᵀ in place: on success the lower triangle holds L (positive diagonal) and the strict
-/// upper triangle is zeroed. Returns false as soon as a pivot is not positive and finite; A is
-/// then partly overwritten, so callers factor a copy.
+/// A = L Lᵀ in place, and inv_pivot = 1/Lⱼⱼ: on success the lower triangle holds L (positive
+/// diagonal) and the strict upper triangle is zeroed. Returns false as soon as a pivot is not
+/// positive and finite; A is then partly overwritten, so callers factor a copy.
 template <class Scalar, int N>
-bool cholesky_in_place(matrix<N, N, Scalar>& A) {
+bool cholesky_in_place(matrix<N, N, Scalar>& A, vector<N, Scalar>& inv_pivot) {
   for (int j = 0; j < N; ++j) {
     Scalar d = A(j, j);
     for (int k = 0; k < j; ++k) d -= A(j, k) * A(j, k);
     if (!(d > Scalar(0)) || !std::isfinite(d)) return false;
     const Scalar ljj = std::sqrt(d);
     const Scalar inv_ljj = Scalar(1) / ljj;  // one division per column, not one per entry
+    inv_pivot[j] = inv_ljj;
     A(j, j) = ljj;
     for (int i = j + 1; i < N; ++i) {
       Scalar s = A(i, j);
@@ -36,6 +37,13 @@ bool cholesky_in_place(matrix<N, N, Scalar>& A) {
     for (int i = 0; i < j; ++i) A(i, j) = Scalar(0);
   }
   return true;
+}
+
+/// A = L Lᵀ in place (the same, without the reciprocal pivots).
+template <class Scalar, int N>
+bool cholesky_in_place(matrix<N, N, Scalar>& A) {
+  vector<N, Scalar> inv_pivot;
+  return cholesky_in_place(A, inv_pivot);
 }
 
 /// L⁻¹ B in place, L lower triangular with a non-zero diagonal (forward substitution).

@@ -300,11 +300,15 @@ class filter_shell {
       result.status = status::non_finite_model;
       return result;
     }
-    const auto sqrt_R = cholesky_factor(R);
-    if (!sqrt_R) {
+    // R positive definite, and factored for the square-root filters' corrections (the others are
+    // handed R again in the place of √R, which they do not read).
+    std::optional<matrix<M, M, scalar>> factored;
+    if constexpr (square_root) factored = cholesky_factor(R);
+    if (square_root ? !factored : !positive_definite_of_finite(R)) {
       result.status = status::not_positive_definite;
       return result;
     }
+    const matrix<M, M, scalar>& sqrt_R = square_root ? *factored : R;
     const vector<M, scalar> zhat = predicted_measurement(model, observed);
     result.innovation = residual(model, z, zhat);
     if (!finite(result.innovation)) {  // z ⊖ ẑ overflowed
@@ -313,7 +317,7 @@ class filter_shell {
     }
     tangent dx;
     covariance C;
-    result.status = self().correct(model, observed, zhat, R, *sqrt_R, result, dx, C);
+    result.status = self().correct(model, observed, zhat, R, sqrt_R, result, dx, C);
     if (result.status == status::accepted) result.status = commit(boxplus(model_, x_, dx), C);
     return result;
   }

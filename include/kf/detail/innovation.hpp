@@ -12,6 +12,7 @@
 #include "kf/chi_square.hpp"
 #include "kf/detail/checks.hpp"
 #include "kf/detail/cholesky.hpp"
+#include "kf/detail/products.hpp"
 #include "kf/options.hpp"
 #include "kf/result.hpp"
 
@@ -61,11 +62,10 @@ class factored_innovation {
       inv_sqrt_d_[i] = Scalar(1) / sqrt_d_[i];
     }
     L_ = inv_sqrt_d_.asDiagonal() * S * inv_sqrt_d_.asDiagonal();
-    if (!cholesky_in_place(L_)) {
+    if (!cholesky_in_place(L_, inv_pivot_)) {
       status_ = status::not_positive_definite;
       return;
     }
-    inv_pivot_ = L_.diagonal().cwiseInverse();
     const Scalar ratio = L_.diagonal().minCoeff() / L_.diagonal().maxCoeff();
     if (min_rcond > 0 && !(static_cast<double>(ratio * ratio) >= min_rcond))
       status_ = status::ill_conditioned;
@@ -74,11 +74,19 @@ class factored_innovation {
   kf::status status() const { return status_; }
 
   /// B S⁻¹ for B of M columns (the gain K = P Hᵀ S⁻¹): with S⁻¹ = D^-½ L⁻ᵀ L⁻¹ D^-½, X Lᵀ = B D^-½
-  /// and then Y L = X, each solved a whole column of B at a time (N-long vector operations, the
-  /// M pivots' reciprocals taken once), and B S⁻¹ = Y D^-½.
+  /// and then Y L = X, each solved a whole column of B at a time (vector operations over B's rows
+  /// padded to the SIMD width, the M pivots' reciprocals taken once), and B S⁻¹ = Y D^-½.
   template <int R>
   matrix<R, M, Scalar> right_solve(const matrix<R, M, Scalar>& B) const {
-    matrix<R, M, Scalar> X = B * inv_sqrt_d_.asDiagonal();
+    auto X = padded_rows(B);
+    right_solve_in_place(X);
+    return X.template topRows<R>();
+  }
+
+  /// X S⁻¹ in place, for X whose rows are already padded (zero rows stay zero).
+  template <int R>
+  void right_solve_in_place(matrix<R, M, Scalar>& X) const {
+    X = X * inv_sqrt_d_.asDiagonal();
     for (int j = 0; j < M; ++j) {
       for (int k = 0; k < j; ++k) X.col(j) -= L_(j, k) * X.col(k);
       X.col(j) *= inv_pivot_[j];
@@ -87,7 +95,7 @@ class factored_innovation {
       for (int k = j + 1; k < M; ++k) X.col(j) -= L_(k, j) * X.col(k);
       X.col(j) *= inv_pivot_[j];
     }
-    return X * inv_sqrt_d_.asDiagonal();
+    X = X * inv_sqrt_d_.asDiagonal();
   }
 
   /// L = D^½ Lₙ, the lower Cholesky factor of S itself (L Lᵀ = S; its strict upper triangle is
@@ -97,7 +105,11 @@ class factored_innovation {
   /// yᵀ S⁻¹ y, the normalised innovation squared.
   Scalar nis(const vector<M, Scalar>& y) const {
     vector<M, Scalar> w = inv_sqrt_d_.asDiagonal() * y;
-    forward_substitute(L_, w);
+    for (int i = 0; i < M; ++i) {  // w = L⁻¹ w, by the pivots' reciprocals
+      Scalar s = w[i];
+      for (int k = 0; k < i; ++k) s -= L_(i, k) * w[k];
+      w[i] = s * inv_pivot_[i];
+    }
     return whitened_nis(w);
   }
 

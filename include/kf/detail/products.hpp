@@ -104,31 +104,57 @@ matrix<R, S, Scalar> weighted_cross(const matrix<R, C, Scalar>& A, const vector<
 }
 
 /// The Joseph-form posterior (I − K H) P (I − K H)ᵀ + K R Kᵀ for an N-state P and an M-component
-/// measurement, from G = H P (M × N) and a lower L with L Lᵀ = S = H P Hᵀ + R. Multiplied out,
+/// measurement, from B = P Hᵀ (N × M) and a lower L with L Lᵀ = S = H P Hᵀ + R. Multiplied out,
 ///   (I − K H) P (I − K H)ᵀ + K R Kᵀ = P − K H P − P Hᵀ Kᵀ + K (H P Hᵀ + R) Kᵀ
-///                                   = P + E + Eᵀ,   E = K W,  W = ½ L (K L)ᵀ − G,
+///                                   = P + E + Eᵀ,   E = K W,   Wᵀ = ½ (K L) Lᵀ − B,
 /// an identity in K: the same matrix for any gain, optimal or not, so the Joseph form's first-order
-/// insensitivity to an error in K is kept (docs/choosing-a-variant.md). It costs N²M + 2NM²
-/// multiply-adds instead of the 2N³ of the two N × N × N products of the printed form. K S Kᵀ
-/// enters as K L (K L)ᵀ, not as K S Kᵀ: for a nearly singular S the gain is large (‖K‖ ~
-/// 1/√λmin(S)) while K L stays of the order of P's square root, so W rounds to ε‖L‖‖K L‖ and E to
-/// ε‖K‖ of P, as the printed form does, where S Kᵀ would round to ε‖S‖‖K‖ and E to ε‖K‖² (on
-/// Dyer–McReynolds, ε/δ against ε/δ²). The result is exactly symmetric: each entry is
-/// (Pᵢⱼ + Pⱼᵢ)/2 + (Eᵢⱼ + Eⱼᵢ), the same sums for (i, j) and (j, i).
+/// insensitivity to an error in K is kept (docs/choosing-a-variant.md). It costs 2N²M + 2NM²
+/// multiply-adds (E and Eᵀ both formed, so that each column is whole vector operations) instead of
+/// the 2N³ of the two N × N × N products of the printed form. K S Kᵀ enters as
+/// K L (K L)ᵀ, not as K S Kᵀ: for a nearly singular S the gain is large (‖K‖ ~ 1/√λmin(S)) while
+/// K L stays of the order of P's square root, so W rounds to ε‖L‖‖K L‖ and E to ε‖K‖ of P, as the
+/// printed form does, where S Kᵀ would round to ε‖S‖‖K‖ and E to ε‖K‖² (on Dyer–McReynolds, ε/δ
+/// against ε/δ²). Every product is a sum of columns times scalars over rows padded to the SIMD
+/// width (no horizontal sums, no transposition). The lower triangle Pᵢⱼ + Eᵢⱼ + Eⱼᵢ (i ≥ j, P's
+/// lower triangle) is mirrored into the upper: the result is exactly symmetric. K and B come with
+/// their rows padded to the SIMD width (padded_rows, zeros below row N); `posterior` must not be P.
+template <class Scalar, int N, int M, int Padded>
+void joseph_posterior_padded(const matrix<N, N, Scalar>& P, const matrix<Padded, M, Scalar>& K,
+                             const matrix<Padded, M, Scalar>& B, const matrix<M, M, Scalar>& L,
+                             matrix<N, N, Scalar>& posterior) {
+  static_assert(Padded >= N, "K and B hold N rows and their padding");
+  using padded = matrix<Padded, M, Scalar>;
+  padded C;  // K L, L lower triangular
+  for (int j = 0; j < M; ++j) {
+    C.col(j) = K.col(j) * L(j, j);
+    for (int k = j + 1; k < M; ++k) C.col(j) += K.col(k) * L(k, j);
+  }
+  padded Wt;  // Wᵀ = ½ C Lᵀ − B
+  for (int j = 0; j < M; ++j) {
+    auto half_CLt = (C.col(0) * L(j, 0)).eval();
+    for (int k = 1; k <= j; ++k) half_CLt += C.col(k) * L(j, k);
+    Wt.col(j) = Scalar(0.5) * half_CLt - B.col(j);
+  }
+  for (int j = 0; j < N; ++j) {
+    auto E_j = (K.col(0) * Wt(j, 0)).eval();   // column j of E = K W
+    auto Et_j = (Wt.col(0) * K(j, 0)).eval();  // column j of Eᵀ = Wᵀ Kᵀ
+    for (int k = 1; k < M; ++k) {
+      E_j += K.col(k) * Wt(j, k);
+      Et_j += Wt.col(k) * K(j, k);
+    }
+    posterior.col(j) = P.col(j) + (E_j + Et_j).template head<N>();
+  }
+  for (int j = 1; j < N; ++j)
+    for (int i = 0; i < j; ++i) posterior(i, j) = posterior(j, i);
+}
+
+/// The same from K and B as they are, returned.
 template <class Scalar, int N, int M>
 matrix<N, N, Scalar> joseph_posterior(const matrix<N, N, Scalar>& P, const matrix<N, M, Scalar>& K,
-                                      const matrix<M, N, Scalar>& G,
+                                      const matrix<N, M, Scalar>& B,
                                       const matrix<M, M, Scalar>& L) {
-  const matrix<N, M, Scalar> C = product(K, L);
-  matrix<M, N, Scalar> W = -G;
-  W.noalias() += Scalar(0.5) * L * C.transpose();
-  const matrix<N, N, Scalar> E = product(K, W);
   matrix<N, N, Scalar> posterior;
-  for (int j = 0; j < N; ++j) {
-    posterior(j, j) = P(j, j) + Scalar(2) * E(j, j);
-    for (int i = j + 1; i < N; ++i)
-      posterior(i, j) = posterior(j, i) = (P(i, j) + P(j, i)) / 2 + (E(i, j) + E(j, i));
-  }
+  joseph_posterior_padded(P, padded_rows(K), padded_rows(B), L, posterior);
   return posterior;
 }
 

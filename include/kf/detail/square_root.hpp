@@ -30,16 +30,28 @@ std::optional<matrix<N, N, Scalar>> psd_square_root(const matrix<N, N, Scalar>& 
 /// The lower Cholesky factor of a symmetric positive definite A; nullopt if A is not SPD.
 template <class Scalar, int N>
 std::optional<matrix<N, N, Scalar>> cholesky_factor(const matrix<N, N, Scalar>& A) {
-  if (!finite(A) || !plausible_covariance(A)) return std::nullopt;
+  if (!finite(A)) return std::nullopt;
   if (A.isDiagonal(Scalar(0))) {
-    // A diagonal A (a measurement's R, most often) factors as L = √A: the numbers the loops of
-    // cholesky_in_place give (every off-diagonal term is an exact zero), without the loops.
+    // A diagonal A (a measurement's R, most often) is symmetric and factors as L = √A: the
+    // numbers the loops of cholesky_in_place give (every off-diagonal term is an exact zero),
+    // without the loops.
     if (!(A.diagonal().array() > Scalar(0)).all()) return std::nullopt;
     return matrix<N, N, Scalar>(A.diagonal().cwiseSqrt().asDiagonal());
   }
+  if (!plausible_covariance(A)) return std::nullopt;
   matrix<N, N, Scalar> L = A;
   if (!cholesky_in_place(L)) return std::nullopt;
   return L;
+}
+
+/// Whether a finite A is symmetric positive definite, as cholesky_factor would find, without
+/// keeping the factor: the diagonal's signs for a diagonal A (a measurement's R, most often).
+template <class Scalar, int N>
+bool positive_definite_of_finite(const matrix<N, N, Scalar>& A) {
+  if (A.isDiagonal(Scalar(0))) return (A.diagonal().array() > Scalar(0)).all();
+  if (!plausible_covariance(A)) return false;
+  matrix<N, N, Scalar> L = A;
+  return cholesky_in_place(L);
 }
 
 /// Whether a new lower factor S may replace a square-root filter's: S finite, its diagonal positive
