@@ -531,11 +531,20 @@ TEST_CASE("an F or a Q that breaks its declared sparsity is refused and the filt
     CHECK(filter.predict(0.1).status == c.expected);
     CHECK(bitwise_equal(filter.x(), x0));
     CHECK(bitwise_equal(filter.P(), P0));
-    if (!c.in_F) {  // the UKF checks Q with its pattern too
+    if (!c.in_F) {  // the other three check Q with its pattern too (F is kf::ekf's alone)
       kf::ukf unscented{model, x0, P0};
       CHECK(unscented.predict(0.1).status == c.expected);
       CHECK(bitwise_equal(unscented.x(), x0));
       CHECK(bitwise_equal(unscented.P(), P0));
+      kf::sr_ekf square_root{model, x0, P0};
+      const kf::matrix<7, 7> S0 = square_root.sqrt_P();
+      CHECK(square_root.predict(0.1).status == c.expected);
+      CHECK(bitwise_equal(square_root.x(), x0));
+      CHECK(bitwise_equal(square_root.sqrt_P(), S0));
+      kf::sr_ukf square_root_unscented{model, x0, P0};
+      CHECK(square_root_unscented.predict(0.1).status == c.expected);
+      CHECK(bitwise_equal(square_root_unscented.x(), x0));
+      CHECK(bitwise_equal(square_root_unscented.sqrt_P(), S0));
     }
   }
   // A declared diagonal Q: one negative variance is refused, zero variances are not (a
@@ -555,5 +564,24 @@ TEST_CASE("an F or a Q that breaks its declared sparsity is refused and the filt
     kf::ekf filter{model, x0, P0};
     CHECK(filter.predict(0.1).status == c.expected);
     if (c.expected != kf::status::accepted) CHECK(bitwise_equal(filter.P(), P0));
+    kf::sr_ekf square_root{model, x0, P0};  // √Q as the square roots of the diagonal
+    CHECK(square_root.predict(0.1).status == c.expected);
   }
+  // That √Q is the one psd_square_root finds for the same Q undeclared: the square-root filters
+  // run bitwise alike with and without the declaration.
+  diagonal_noise_cv declared;
+  dense_cv undeclared;
+  undeclared.Qd = declared.Qd;
+  kf::sr_ekf a{declared, x0, P0};
+  kf::sr_ekf b{undeclared, x0, P0};
+  kf::sr_ukf c{declared, x0, P0};
+  kf::sr_ukf d{undeclared, x0, P0};
+  for (int k = 0; k < 10; ++k) {
+    REQUIRE(a.predict(0.1));
+    REQUIRE(b.predict(0.1));
+    REQUIRE(c.predict(0.1));
+    REQUIRE(d.predict(0.1));
+  }
+  CHECK(bitwise_equal(a.sqrt_P(), b.sqrt_P()));
+  CHECK(bitwise_equal(c.sqrt_P(), d.sqrt_P()));
 }

@@ -29,8 +29,7 @@ enum class status {
   invalid_time_step,
   /// F or Q has a nonzero entry where the process model's F_sparsity or Q_sparsity
   /// (kf/sparsity.hpp) says it has none: the model broke its promise, and the filter that relies
-  /// on it (kf::ekf for F, kf::ekf and kf::ukf for Q) refuses the predict rather than drop the
-  /// entry.
+  /// on it (kf::ekf for F, every filter for Q) refuses the predict rather than drop the entry.
   outside_declared_sparsity,
 };
 

@@ -46,11 +46,12 @@ class sr_ekf : public detail::filter_shell<sr_ekf<Process>> {
  private:
   /// S⁻ from the pre-array [F S, √Q]ᵀ, whose lower block √Qᵀ is triangular already.
   status time_update(const typename shell::linearized_step& step, state& x, covariance& S) const {
-    const auto sqrt_Q = detail::psd_square_root(step.Q);
-    if (!sqrt_Q) return status::not_positive_definite;
+    covariance sqrt_Q;
+    if (const status s = this->process_noise_factor(step.Q, sqrt_Q); s != status::accepted)
+      return s;
     const covariance FS_t = detail::product(step.F, this->sqrt_P()).transpose();
     x = step.x;
-    S = detail::lower_triangularize_with_factor(FS_t, *sqrt_Q);
+    S = detail::lower_triangularize_with_factor(FS_t, sqrt_Q);
     return status::accepted;
   }
 
@@ -134,6 +135,9 @@ template <class Process>
 struct filter_traits<sr_ekf<Process>>
     : detail::traits_of<Process, void, covariance_storage::factor> {
   static constexpr const char* name = "kf::sr_ekf";  ///< the filter's name in messages
+  /// With a declared Q_sparsity the time update checks Q itself (process_noise_factor), its
+  /// finiteness and its zeros together.
+  static constexpr bool checks_Q = declares_Q_sparsity<Process>;
 };
 
 ///@{

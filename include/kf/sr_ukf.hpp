@@ -100,11 +100,11 @@ class sr_ukf : public detail::filter_shell<sr_ukf<Process, Scheme>> {
   status time_update(const Propagated& propagated, state& x, covariance& S) const {
     const auto& X = propagated.X;
     const auto& Q = propagated.Q;
-    const auto sqrt_Q = detail::psd_square_root(Q);
-    if (!sqrt_Q) return status::not_positive_definite;
+    covariance sqrt_Q;
+    if (const status s = this->process_noise_factor(Q, sqrt_Q); s != status::accepted) return s;
     matrix<N, points, scalar> dX;
     this->ut_.mean_and_deviations(this->model_, X, x, dX);
-    S = steps_.triangularize_with_factor(dX, *sqrt_Q);
+    S = steps_.triangularize_with_factor(dX, sqrt_Q);
     // A factor whose S Sᵀ overflows is out before the centre term, which would only fail on it.
     if (!detail::finite(S) || !detail::finite(S.rowwise().squaredNorm()))
       return status::non_finite_model;
@@ -251,6 +251,9 @@ template <class Process, class Scheme>
 struct filter_traits<sr_ukf<Process, Scheme>>
     : detail::traits_of<Process, Scheme, covariance_storage::factor> {
   static constexpr const char* name = "kf::sr_ukf";  ///< the filter's name in messages
+  /// With a declared Q_sparsity the time update checks Q itself (process_noise_factor), its
+  /// finiteness and its zeros together.
+  static constexpr bool checks_Q = declares_Q_sparsity<Process>;
 };
 
 ///@{

@@ -237,6 +237,27 @@ class filter_shell {
     }
   }
 
+  /// √Q, lower triangular, for the square-root filters' time updates, or why Q is refused. With a
+  /// declared Q_sparsity, Q is checked against it as kf::ekf and kf::ukf check it
+  /// (process_noise_status), and a diagonal pattern's Q factors as the square roots of its
+  /// diagonal; otherwise psd_square_root decides.
+  status process_noise_factor(const covariance& Q, covariance& sqrt_Q) const {
+    if constexpr (declares_Q_sparsity<process_type>) {
+      if (const status s = process_noise_status(Q); s != status::accepted) return s;
+      if constexpr (symmetric_pairs<process_type::Q_sparsity>::count == 0) {
+        sqrt_Q = Q.diagonal().cwiseSqrt().asDiagonal();
+        return status::accepted;
+      } else {
+        return psd_cholesky(Q, sqrt_Q) ? status::accepted : status::not_positive_definite;
+      }
+    } else {
+      const auto factor = psd_square_root(Q);
+      if (!factor) return status::not_positive_definite;
+      sqrt_Q = *factor;
+      return status::accepted;
+    }
+  }
+
   /// Starts from x0 and P0. Throws std::invalid_argument, naming the filter, if an option is out
   /// of range, x0 is not finite or P0 is not symmetric positive definite.
   filter_shell(process_type model, const state& x0, const covariance& P0,
@@ -352,7 +373,7 @@ class filter_shell {
   }
 
   /// The model's output for a step finite, except what the filter checks itself with a declared
-  /// pattern (traits checks_F: kf::ekf checks F; checks_Q: kf::ekf and kf::ukf check Q).
+  /// pattern (traits checks_F: kf::ekf checks F; checks_Q: every filter checks Q).
   template <class Evaluated>
   static bool usable(const Evaluated& evaluated) {
     constexpr bool own_F = checks_F_itself<traits>;
