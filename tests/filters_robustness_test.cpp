@@ -356,6 +356,50 @@ TEST_CASE("kf's Cholesky factor and its reciprocal pivots equal a long-double Ch
   }
 }
 
+TEST_CASE("the innovation's factor, NIS and gain equal long-double computations, in any units") {
+  // kf::detail::factored_innovation factors S scaled to unit diagonal, and solves with the
+  // reciprocal pivots. S in mixed units, D Sₙ D with D from 1e-6 to 1e4 (positions in radians
+  // next to velocities); the references in long double.
+  kf::random_generator rng(9);
+  const kf::vector<5> units{1e-6, 1.0, 1e4, 0.01, 100.0};
+  for (int trial = 0; trial < 20; ++trial) {
+    CAPTURE(trial);
+    const kf::matrix<5, 5> S = units.asDiagonal() * random_spd<5>(rng) * units.asDiagonal();
+    const kf::detail::factored_innovation<5, double> factored(S, 0.0);
+    REQUIRE(factored.status() == kf::status::accepted);
+    const Eigen::Matrix<long double, 5, 5> Sl = S.cast<long double>();
+    const Eigen::Matrix<long double, 5, 5> L = long_double_cholesky<5>(Sl);
+    // Row i of the factor is of the order of √Sᵢᵢ: each entry within 1e-14 of it (a few dozen
+    // roundings; Sₙ's eigenvalues lie in [1, 5] up to the scaling).
+    const kf::matrix<5, 5> factor = factored.factor();
+    for (int i = 0; i < 5; ++i)
+      CHECK(static_cast<double>(
+                (factor.row(i).cast<long double>() - L.row(i)).cwiseAbs().maxCoeff()) <=
+            1e-14 * std::sqrt(S(i, i)));
+    const kf::vector<5> y = units.cwiseProduct(kf::testing::random_matrix<5, 1>(rng));
+    const long double nis = y.cast<long double>().dot(Sl.llt().solve(y.cast<long double>()));
+    CHECK(std::abs(static_cast<double>(factored.nis(y) - nis)) <= 1e-13 * static_cast<double>(nis));
+    // K = B S⁻¹ column by column (each an independent solve): relative to the column's norm.
+    const kf::matrix<13, 5> B = kf::testing::random_matrix<13, 5>(rng) * units.asDiagonal();
+    const kf::matrix<13, 5> K = factored.right_solve(B);
+    const Eigen::Matrix<long double, 13, 5> expected =
+        Sl.llt().solve(B.cast<long double>().transpose()).transpose();
+    for (int j = 0; j < 5; ++j)
+      CHECK(static_cast<double>((K.col(j).cast<long double>() - expected.col(j)).norm() /
+                                expected.col(j).norm()) <= 1e-13);
+  }
+  // Not positive definite, or not finite: refused.
+  const kf::matrix<2, 2> indefinite{{1.0, 2.0}, {2.0, 1.0}};
+  CHECK(kf::detail::factored_innovation<2, double>(indefinite, 0.0).status() ==
+        kf::status::not_positive_definite);
+  const kf::matrix<2, 2> huge_off_diagonal{{1e-300, 1e300}, {1e300, 1e-300}};  // Sₙ's 1e600
+  CHECK(kf::detail::factored_innovation<2, double>(huge_off_diagonal, 0.0).status() ==
+        kf::status::not_positive_definite);
+  const kf::matrix<2, 2> singular{{4.0, 2.0}, {2.0, 1.0}};
+  CHECK(kf::detail::factored_innovation<2, double>(singular, 0.0).status() ==
+        kf::status::not_positive_definite);
+}
+
 TEST_CASE("the Householder factor equals the long-double Cholesky factor of AᵀA at every scale") {
   // An independent computation: T with T Tᵀ = AᵀA is unique for A of full rank (non-negative
   // diagonal). The pre-arrays have kf::sr_ukf's shape (26 deviations over 13 states), at scales
